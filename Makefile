@@ -1,0 +1,35 @@
+# Two entry points for a fresh machine: `make demo` and `make test`.
+# Both create the virtual environment in .venv, install the project, then run.
+PYTHON ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+STAMP := $(VENV)/.installed
+
+.PHONY: demo test venv lint bench model clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[test,dev]"
+	touch $(STAMP)
+
+venv: $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/skier-pin compare-styles --out out/demo
+
+test: $(STAMP)
+	$(BIN)/python -m pytest -q
+
+lint: $(STAMP)
+	$(BIN)/ruff check skier_pin recruitment benchmarks tests
+
+bench: $(STAMP)
+	$(BIN)/skier-pin bench --json out/bench/bench.json
+
+# Rebuild the shipped model from the MyoSuite reference models (needs ../shared/reference).
+model: $(STAMP)
+	$(BIN)/python -m skier_pin.build --out urdf
+
+clean:
+	rm -rf $(VENV) out .pytest_cache

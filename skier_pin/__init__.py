@@ -1,0 +1,39 @@
+"""skier-pin: musculoskeletal inverse dynamics and muscle recruitment for a skier.
+
+The method of Holmberg (2012, Linköping Dissertations No. 1437) on open components:
+URDF + Pinocchio for the rigid bodies, a vectorized muscle-path module for tendon
+lengths and moment arms, Hill-type muscles, and the :mod:`recruitment` package for the
+force-sharing problem.
+
+    >>> import skier_pin as sp
+    >>> model = sp.load_skier()
+    >>> geo = model.muscle_geometry(model.configuration({"knee_angle_r": 0.6}))
+"""
+
+from __future__ import annotations
+
+from .errors import (
+    ConfigurationError,
+    FrameFailure,
+    ModelFileError,
+    ReferenceDataError,
+    SkierPinError,
+    TrialError,
+    UnknownNameError,
+)
+from .model import MuscleGeometry, SkierModel, load_skier
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "ConfigurationError",
+    "FrameFailure",
+    "ModelFileError",
+    "MuscleGeometry",
+    "ReferenceDataError",
+    "SkierModel",
+    "SkierPinError",
+    "TrialError",
+    "UnknownNameError",
+    "load_skier",
+]

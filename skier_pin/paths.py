@@ -1,0 +1,277 @@
+"""Muscle paths: lengths, lengthening speeds and moment arms of every element.
+
+A path is MuJoCo's spatial tendon: a sequence of sites (via points fixed to bodies)
+with sphere or cylinder wrapping surfaces between two sites, each with an optional
+side site. The wrap itself is :func:`skier_pin.wrapping.wrap`, a port of MuJoCo's
+``mju_wrap``; this module strings the pieces together, vectorized over all elements.
+
+Derivatives follow MuJoCo's reasoning, which is exact for a shortest path: the length
+is a sum of straight segments plus arcs on the wrapping surfaces; to first order the
+tangent points do not slide (the length is stationary in them), so they move with the
+wrapping surface's body, an arc on a rigid body does not change length, and
+
+    dL/dq = sum_points  c_i . J_i,     c_i = u_(i-1) - u_i,
+
+with u the unit vectors of the straight segments and J_i the point's translational
+Jacobian (world frame). For a world point x on the body of joint j,
+``J_x = J_lin - [x]x J_ang`` over the joints supporting j, so
+``c . J_x = [c ; x x c] . J`` with Pinocchio's world-frame joint Jacobian ``J``.
+Contributions are summed per (element, joint) pair, multiplied by the joint's column
+support mask and summed per element with sparse matrices built once at load time.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+import pinocchio as pin
+import scipy.sparse as sp
+
+from .errors import ModelFileError, UnknownNameError
+from .wrapping import wrap
+
+
+class PathState(NamedTuple):
+    """Geometry of all elements at one configuration (full Pinocchio coordinates).
+
+    Attributes:
+        length: musculotendon lengths L [m], (n_muscles,).
+        dldq: dL/dq_full [m/rad or m/m], (n_muscles, nv_full); moment arms are -dL/dq.
+        speed: lengthening speeds dL/dt [m/s] if a velocity was given, else None.
+        points: world positions of the active path points per element (for drawing):
+            (n_points, 3) with ``point_muscle`` giving each point's element.
+        point_muscle: (n_points,) element index of each point in ``points``.
+    """
+
+    length: np.ndarray
+    dldq: np.ndarray | None
+    speed: np.ndarray | None
+    points: np.ndarray
+    point_muscle: np.ndarray
+
+
+@dataclass(frozen=True)
+class _Slot:
+    muscle: int
+    joint: int
+    kind: str  # "site", "t0", "t1"
+    wrap: int  # wrap instance for tangent slots, -1 otherwise
+
+
+class MusclePaths:
+    """Vectorized path geometry of all muscle elements of a model.
+
+    Args:
+        model: Pinocchio model whose frames include every body named in the paths.
+        muscles: the muscle dictionaries of the muscle file (``path`` entries).
+        source: file name for error messages.
+    """
+
+    def __init__(self, model: pin.Model, muscles: list[dict[str, Any]],
+                 source: str = "<muscles>") -> None:
+        self.model = model
+        self.n_muscles = len(muscles)
+        bodies = {f.name: k for k, f in enumerate(model.frames)
+                  if f.type == pin.FrameType.BODY}
+
+        def locate(muscle: str, body: str, pos) -> tuple[int, np.ndarray]:
+            if body not in bodies:
+                raise ModelFileError(
+                    source, f"path body {body!r} is not a link of the URDF "
+                    f"(links: {', '.join(sorted(bodies)[:30])} ...)", muscle)
+            fr = model.frames[bodies[body]]
+            p = np.asarray(pos, float)
+            if p.shape != (3,) or not np.all(np.isfinite(p)):
+                raise ModelFileError(source, f"bad position {pos!r} on body {body!r}", muscle)
+            return fr.parentJoint, fr.placement.rotation @ p + fr.placement.translation
+
+        slots: list[_Slot] = []
+        slot_pos: list[np.ndarray] = []
+        w_prev, w_next, w_joint, w_center, w_rot, w_radius, w_kind = [], [], [], [], [], [], []
+        w_side_joint, w_side_pos, w_has_side, w_muscle = [], [], [], []
+        for m, mus in enumerate(muscles):
+            name = mus.get("name", f"#{m}")
+            path = mus.get("path")
+            if not path or len(path) < 2:
+                raise ModelFileError(source, "path needs at least two points", name)
+            if path[0].get("type") != "site" or path[-1].get("type") != "site":
+                raise ModelFileError(source, "path must start and end at a site", name)
+            for k, pt in enumerate(path):
+                kind = pt.get("type")
+                if kind == "site":
+                    j, p = locate(name, pt["body"], pt["pos"])
+                    slots.append(_Slot(m, j, "site", -1))
+                    slot_pos.append(p)
+                elif kind == "wrap":
+                    if path[k - 1].get("type") != "site" or path[k + 1].get("type") != "site":
+                        raise ModelFileError(
+                            source, f"wrap {pt.get('name')!r} must lie between two sites", name)
+                    shape = pt.get("shape")
+                    if shape not in ("sphere", "cylinder"):
+                        raise ModelFileError(
+                            source, f"wrap shape {shape!r}; expected 'sphere' or 'cylinder'", name)
+                    radius = float(pt.get("radius", float("nan")))
+                    if not radius > 0:
+                        raise ModelFileError(
+                            source, f"wrap {pt.get('name')!r} radius must be > 0", name)
+                    j, c = locate(name, pt["body"], pt["pos"])
+                    fr = model.frames[bodies[pt["body"]]]
+                    rot = fr.placement.rotation @ _quat_to_mat(pt["quat"])
+                    w = len(w_prev)
+                    w_prev.append(len(slots) - 1)
+                    w_next.append(len(slots) + 2)
+                    w_joint.append(j)
+                    w_center.append(c)
+                    w_rot.append(rot)
+                    w_radius.append(radius)
+                    w_kind.append(0 if shape == "sphere" else 1)
+                    w_muscle.append(m)
+                    side = pt.get("side_site")
+                    if side:
+                        sj, sp_ = locate(name, side["body"], side["pos"])
+                        w_side_joint.append(sj)
+                        w_side_pos.append(sp_)
+                        w_has_side.append(True)
+                    else:
+                        w_side_joint.append(0)
+                        w_side_pos.append(np.zeros(3))
+                        w_has_side.append(False)
+                    for t in ("t0", "t1"):
+                        slots.append(_Slot(m, j, t, w))
+                        slot_pos.append(np.zeros(3))
+                else:
+                    raise ModelFileError(
+                        source, f"path entry {k} has type {kind!r}; expected 'site' or 'wrap'",
+                        name)
+        n_slots = len(slots)
+        self.n_slots = n_slots
+        self.slot_muscle = np.array([s.muscle for s in slots], dtype=int)
+        self.slot_joint = np.array([s.joint for s in slots], dtype=int)
+        self.slot_pos = np.array(slot_pos, dtype=float)
+        is_site = np.array([s.kind == "site" for s in slots])
+        self.site_idx = np.flatnonzero(is_site)
+        self.t0_idx = np.array([i for i, s in enumerate(slots) if s.kind == "t0"], dtype=int)
+        self.t1_idx = self.t0_idx + 1
+        self.n_wraps = len(w_prev)
+        self.w_prev = np.array(w_prev, dtype=int)
+        self.w_next = np.array(w_next, dtype=int)
+        self.w_joint = np.array(w_joint, dtype=int)
+        self.w_center = np.array(w_center, dtype=float).reshape(-1, 3)
+        self.w_rot = np.array(w_rot, dtype=float).reshape(-1, 3, 3)
+        self.w_radius = np.array(w_radius, dtype=float)
+        self.w_kind = np.array(w_kind, dtype=int)
+        self.w_muscle = np.array(w_muscle, dtype=int)
+        self.w_side_joint = np.array(w_side_joint, dtype=int)
+        self.w_side_pos = np.array(w_side_pos, dtype=float).reshape(-1, 3)
+        self.w_has_side = np.array(w_has_side, dtype=bool)
+        self._is_site = is_site
+        # (muscle, joint) pairs: contributions of all slots of a muscle on one joint body
+        keys = self.slot_muscle * model.njoints + self.slot_joint
+        uniq, pair_of_slot = np.unique(keys, return_inverse=True)
+        self.n_pairs = len(uniq)
+        self.pair_joint = uniq % model.njoints
+        self.pair_muscle = uniq // model.njoints
+        self._slot_to_pair = sp.csr_matrix(
+            (np.ones(n_slots), (pair_of_slot, np.arange(n_slots))), shape=(self.n_pairs, n_slots))
+        self._pair_to_muscle = sp.csr_matrix(
+            (np.ones(self.n_pairs), (self.pair_muscle, np.arange(self.n_pairs))),
+            shape=(self.n_muscles, self.n_pairs))
+        # joint support masks over velocity columns
+        support = np.zeros((model.njoints, model.nv))
+        for j in range(1, model.njoints):
+            for s in model.supports[j]:
+                if s > 0:
+                    jm = model.joints[s]
+                    support[j, jm.idx_v: jm.idx_v + jm.nv] = 1.0
+        self._pair_mask = support[self.pair_joint]
+
+    # ------------------------------------------------------------------ kinematics
+    @staticmethod
+    def joint_placements(data: pin.Data) -> tuple[np.ndarray, np.ndarray]:
+        """World rotations (nj, 3, 3) and translations (nj, 3) of all joints."""
+        h = np.array([m.homogeneous for m in data.oMi])
+        return h[:, :3, :3], h[:, :3, 3]
+
+    def compute(self, data: pin.Data, q_full: np.ndarray, v_full: np.ndarray | None = None,
+                jacobian: bool = True, kinematics_done: bool = False) -> PathState:
+        """Lengths (and dL/dq, speeds) at ``q_full``.
+
+        Runs ``pin.computeJointJacobians`` (which includes forward kinematics) unless
+        ``kinematics_done`` says the caller already did so for this configuration.
+        """
+        model = self.model
+        if not kinematics_done:
+            if jacobian or v_full is not None:
+                pin.computeJointJacobians(model, data, q_full)
+            else:
+                pin.forwardKinematics(model, data, q_full)
+        rot, trans = self.joint_placements(data)
+        x = np.einsum("pij,pj->pi", rot[self.slot_joint], self.slot_pos) + trans[self.slot_joint]
+        active = self._is_site.copy()
+        arc = np.zeros(self.n_wraps)
+        if self.n_wraps:
+            wj = self.w_joint
+            center = np.einsum("wij,wj->wi", rot[wj], self.w_center) + trans[wj]
+            xmat = rot[wj] @ self.w_rot
+            sj = self.w_side_joint
+            side = np.einsum("wij,wj->wi", rot[sj], self.w_side_pos) + trans[sj]
+            res = wrap(x[self.w_prev], x[self.w_next], center, xmat, self.w_radius,
+                       self.w_kind, side, self.w_has_side)
+            on = res.length >= 0.0
+            x[self.t0_idx] = res.t0
+            x[self.t1_idx] = res.t1
+            active[self.t0_idx] = on
+            active[self.t1_idx] = on
+            arc = np.where(on, res.length, 0.0)
+        idx = np.flatnonzero(active)
+        a, b = idx[:-1], idx[1:]
+        same = self.slot_muscle[a] == self.slot_muscle[b]
+        # the arc between the two tangent points of one wrap is not a chord
+        is_arc = np.zeros(len(a), dtype=bool)
+        if self.n_wraps:
+            t0_mask = np.zeros(self.n_slots, dtype=bool)
+            t0_mask[self.t0_idx] = True
+            is_arc = t0_mask[a] & (b == a + 1)
+        chord = same & ~is_arc
+        a, b = a[chord], b[chord]
+        d = x[b] - x[a]
+        seg = np.sqrt(np.einsum("ij,ij->i", d, d))
+        length = np.bincount(self.slot_muscle[a], weights=seg, minlength=self.n_muscles)
+        if self.n_wraps:
+            length += np.bincount(self.w_muscle, weights=arc, minlength=self.n_muscles)
+        dldq = speed = None
+        if jacobian or v_full is not None:
+            u = d / np.where(seg > 1e-12, seg, 1.0)[:, None]
+            c = np.zeros((self.n_slots, 3))
+            c[b] += u
+            c[a] -= u
+            w6 = np.concatenate([c, np.cross(x, c)], axis=1)
+            wp = self._slot_to_pair @ w6
+            rows = (wp @ data.J) * self._pair_mask
+            dldq = self._pair_to_muscle @ rows
+            if v_full is not None:
+                speed = dldq @ v_full
+        return PathState(length, dldq, speed, x[idx], self.slot_muscle[idx])
+
+    def muscle_points(self, state: PathState, muscle: int) -> np.ndarray:
+        """World path points of one element (for drawing)."""
+        return state.points[state.point_muscle == muscle]
+
+
+def _quat_to_mat(q) -> np.ndarray:
+    w, x, y, z = np.asarray(q, float) / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],
+        [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)],
+        [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def index_of(names: list[str], name: str, kind: str) -> int:
+    """Index of ``name`` in ``names`` or an error listing the valid names."""
+    try:
+        return names.index(name)
+    except ValueError:
+        raise UnknownNameError(kind, name, names) from None
