@@ -12,7 +12,11 @@ force-sharing problem.
 
 from __future__ import annotations
 
-from .errors import (
+from ._threads import limit_blas_threads
+
+limit_blas_threads()
+
+from .errors import (  # noqa: E402
     ConfigurationError,
     FrameFailure,
     ModelFileError,
@@ -21,7 +25,7 @@ from .errors import (
     TrialError,
     UnknownNameError,
 )
-from .model import MuscleGeometry, SkierModel, load_skier
+from .model import MuscleGeometry, SkierModel, load_skier  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -146,6 +146,7 @@ class SkierSpec:
     couplings: list[dict[str, Any]]
     frames: dict[str, dict[str, Any]]
     metadata: dict[str, Any]
+    contacts: list[dict[str, Any]] = field(default_factory=list)
 
 
 # ----------------------------------------------------------------------------- helpers
@@ -604,6 +605,7 @@ def assemble(reference: str | os.PathLike[str] | None = None,
     frames = {
         f"pole_tip_{s}": {"body": f"pole_tip_{s}"} for s in ("r", "l")
     }
+    contacts = _foot_contacts(body_src, foot_z)
     metadata = {
         "standing_height_m": height,
         "foot_bottom_z_at_reference_m": foot_z,
@@ -615,7 +617,44 @@ def assemble(reference: str | os.PathLike[str] | None = None,
                       "parent": "torso", "source": "torso/assets/myotorso_arm_chain.xml"},
         "root_reference_pos": [float(x) for x in mb.body_pos[root_id]],
     }
-    return SkierSpec(bodies, muscles, couplings, frames, metadata)
+    return SkierSpec(bodies, muscles, couplings, frames, metadata, contacts)
+
+
+#: Half the distance between the medial and lateral contact points of heel and forefoot [m].
+CONTACT_HALF_WIDTH = {"heel": 0.02, "forefoot": 0.035}
+
+
+def _foot_contacts(src: _Source, foot_z: float) -> list[dict[str, Any]]:
+    """Heel and forefoot contact points of each foot, on the calcaneus body.
+
+    At MyoBody's reference posture (feet flat), the heel points lie under the
+    calcaneus origin and the forefoot points under the MTP joint (the toes' origin),
+    both on the sole (the lowest mesh point, ``foot_z``), each as a medial/lateral
+    pair (:data:`CONTACT_HALF_WIDTH`) so that a foot has a support polygon.
+    """
+    mj, m = src.mujoco, src.m
+    d = mj.MjData(m)
+    mj.mj_forward(m, d)
+    out = []
+    for side in ("r", "l"):
+        calcn = mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, f"calcn_{side}")
+        toes = mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, f"toes_{side}")
+        r, p = d.xmat[calcn].reshape(3, 3), d.xpos[calcn]
+        fwd = d.xpos[toes] - p
+        fwd[2] = 0.0
+        fwd /= np.linalg.norm(fwd)
+        lateral = np.cross(fwd, [0.0, 0.0, 1.0]) * (1.0 if side == "r" else -1.0)
+        for where, anchor in (("heel", p), ("forefoot", d.xpos[toes])):
+            for edge, sign in (("medial", -1.0), ("lateral", 1.0)):
+                w = anchor + sign * CONTACT_HALF_WIDTH[where] * lateral
+                w = np.array([w[0], w[1], foot_z])
+                out.append({
+                    "name": f"{where}_{edge}_{side}",
+                    "body": f"calcn_{side}",
+                    "pos": (r.T @ (w - p)).tolist(),
+                    "kind": where,
+                })
+    return out
 
 
 def _reference_lengths(body_src: _Source, arm_src: _Source, muscles) -> dict[str, float]:
@@ -827,6 +866,7 @@ def muscle_document(spec: SkierSpec) -> dict[str, Any]:
         "coordinates": coords,
         "couplings": spec.couplings,
         "frames": spec.frames,
+        "contacts": spec.contacts,
         "muscles": spec.muscles,
     }
 

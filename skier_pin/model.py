@@ -276,6 +276,16 @@ class SkierModel:
             q[3:7] = quat / np.linalg.norm(quat)
         return q
 
+    def random_configuration(self, rng: np.random.Generator, root: bool = True) -> np.ndarray:
+        """Joints uniform in their ranges; with ``root``, a random root placement too."""
+        q = self.neutral()
+        q[7:] = rng.uniform(self.lower, self.upper)
+        if root:
+            q[:3] += rng.normal(0.0, 0.2, 3)
+            quat = rng.normal(size=4)
+            q[3:7] = quat / np.linalg.norm(quat)
+        return q
+
     def coordinate_index(self, name: str) -> int:
         """Column of ``name`` in velocity-like vectors and moment arms."""
         if name not in self.coordinate_names:

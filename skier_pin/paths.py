@@ -43,6 +43,9 @@ class PathState(NamedTuple):
         points: world positions of the active path points per element (for drawing):
             (n_points, 3) with ``point_muscle`` giving each point's element.
         point_muscle: (n_points,) element index of each point in ``points``.
+        point_joint: (n_points,) Pinocchio joint carrying each point.
+        point_coef: (n_points, 3) c_i = u_(i-1) - u_i; a tension F_t pulls each point's
+            body with the world force ``-F_t c_i``.
     """
 
     length: np.ndarray
@@ -50,6 +53,8 @@ class PathState(NamedTuple):
     speed: np.ndarray | None
     points: np.ndarray
     point_muscle: np.ndarray
+    point_joint: np.ndarray
+    point_coef: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -220,8 +225,9 @@ class MusclePaths:
             res = wrap(x[self.w_prev], x[self.w_next], center, xmat, self.w_radius,
                        self.w_kind, side, self.w_has_side)
             on = res.length >= 0.0
-            x[self.t0_idx] = res.t0
-            x[self.t1_idx] = res.t1
+            # inactive wraps may report NaN tangent points: keep them out of the sums
+            x[self.t0_idx] = np.where(on[:, None], res.t0, 0.0)
+            x[self.t1_idx] = np.where(on[:, None], res.t1, 0.0)
             active[self.t0_idx] = on
             active[self.t1_idx] = on
             arc = np.where(on, res.length, 0.0)
@@ -241,19 +247,20 @@ class MusclePaths:
         length = np.bincount(self.slot_muscle[a], weights=seg, minlength=self.n_muscles)
         if self.n_wraps:
             length += np.bincount(self.w_muscle, weights=arc, minlength=self.n_muscles)
+        u = d / np.where(seg > 1e-12, seg, 1.0)[:, None]
+        c = np.zeros((self.n_slots, 3))
+        c[b] += u
+        c[a] -= u
         dldq = speed = None
         if jacobian or v_full is not None:
-            u = d / np.where(seg > 1e-12, seg, 1.0)[:, None]
-            c = np.zeros((self.n_slots, 3))
-            c[b] += u
-            c[a] -= u
             w6 = np.concatenate([c, np.cross(x, c)], axis=1)
             wp = self._slot_to_pair @ w6
             rows = (wp @ data.J) * self._pair_mask
             dldq = self._pair_to_muscle @ rows
             if v_full is not None:
                 speed = dldq @ v_full
-        return PathState(length, dldq, speed, x[idx], self.slot_muscle[idx])
+        return PathState(length, dldq, speed, x[idx], self.slot_muscle[idx],
+                         self.slot_joint[idx], c[idx])
 
     def muscle_points(self, state: PathState, muscle: int) -> np.ndarray:
         """World path points of one element (for drawing)."""

@@ -1,0 +1,128 @@
+"""A trial: the motion and external loads that the frame loop consumes.
+
+A :class:`Trial` is model-specific data in the model's independent coordinates
+(see :mod:`skier_pin.couplings`): configuration ``q`` (root position, root quaternion
+x y z w, joint values), velocity ``v`` and acceleration ``a`` per frame, plus
+
+* ``pole_force``: the axial (compressive) force in each pole [N], columns (right,
+  left). It acts at the pole tip along the pole axis, towards the hand.
+* ``external``: any other known point forces, frame name -> (N, 3) world forces [N].
+* ``contact_active``: which foot contact points may carry load in each frame
+  (columns follow the model's ``contacts``); a lifted heel releases its points.
+
+Loaders and generators (:mod:`skier_pin.motion`) build trials from files or from a
+parametric double-poling cycle.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from .errors import TrialError
+
+
+@dataclass
+class Trial:
+    """Motion and loads of one trial, frame by frame.
+
+    Attributes:
+        name: label used in reports.
+        time: (N,) [s], strictly increasing.
+        q: (N, nq) independent configurations.
+        v: (N, nv) independent velocities.
+        a: (N, nv) independent accelerations.
+        joint_names: names of the joint columns q[:, 7:] (= model.joint_names).
+        pole_force: (N, 2) axial pole forces [N] (right, left), or None.
+        external: frame -> (N, 3) world forces [N].
+        contact_active: (N, n_points) bool, or None (all active).
+        synthetic: True for generated motion (labelled so in every output).
+        metadata: free-form provenance (style, source files, parameters).
+    """
+
+    name: str
+    time: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    a: np.ndarray
+    joint_names: list[str]
+    pole_force: np.ndarray | None = None
+    external: dict[str, np.ndarray] = field(default_factory=dict)
+    contact_active: np.ndarray | None = None
+    synthetic: bool = False
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.time = np.asarray(self.time, float)
+        n = len(self.time)
+        if n < 1:
+            raise TrialError(f"trial {self.name!r}: no frames")
+        if n > 1 and np.any(np.diff(self.time) <= 0):
+            k = int(np.flatnonzero(np.diff(self.time) <= 0)[0]) + 1
+            raise TrialError(f"trial {self.name!r}: time is not increasing at sample {k} "
+                             f"(t = {self.time[k]!r} after {self.time[k - 1]!r})")
+        for label in ("q", "v", "a"):
+            arr = np.asarray(getattr(self, label), float)
+            if arr.ndim != 2 or arr.shape[0] != n:
+                raise TrialError(f"trial {self.name!r}: {label} must have {n} rows, got "
+                                 f"shape {arr.shape}")
+            bad = np.argwhere(~np.isfinite(arr))
+            if len(bad):
+                r, c = bad[0]
+                raise TrialError(f"trial {self.name!r}: {label} is not finite at sample {r} "
+                                 f"(t = {self.time[r]:.4f} s), column {c}")
+            setattr(self, label, arr)
+        if self.q.shape[1] != 7 + len(self.joint_names):
+            raise TrialError(f"trial {self.name!r}: q has {self.q.shape[1]} columns, expected "
+                             f"7 + {len(self.joint_names)} joints")
+        if self.pole_force is not None:
+            self.pole_force = np.asarray(self.pole_force, float)
+            if self.pole_force.shape != (n, 2):
+                raise TrialError(f"trial {self.name!r}: pole_force must be ({n}, 2), got "
+                                 f"{self.pole_force.shape}")
+            if not np.all(np.isfinite(self.pole_force)):
+                r = int(np.argwhere(~np.isfinite(self.pole_force))[0, 0])
+                raise TrialError(f"trial {self.name!r}: pole_force is not finite at sample {r}")
+        for frame, f in self.external.items():
+            f = np.asarray(f, float)
+            if f.shape != (n, 3):
+                raise TrialError(f"trial {self.name!r}: external force at {frame!r} must be "
+                                 f"({n}, 3), got {f.shape}")
+            self.external[frame] = f
+
+    @property
+    def n_frames(self) -> int:
+        return len(self.time)
+
+    @property
+    def rate_hz(self) -> float:
+        return float((len(self.time) - 1) / (self.time[-1] - self.time[0])) \
+            if len(self.time) > 1 else float("nan")
+
+    def frames(self, index) -> Trial:
+        """A trial with the selected frames only (slice or index array)."""
+        idx = np.arange(self.n_frames)[index]
+        return replace(
+            self, time=self.time[idx], q=self.q[idx], v=self.v[idx], a=self.a[idx],
+            pole_force=None if self.pole_force is None else self.pole_force[idx],
+            external={k: f[idx] for k, f in self.external.items()},
+            contact_active=None if self.contact_active is None else self.contact_active[idx],
+            metadata=dict(self.metadata))
+
+    def tiled(self, k: int) -> Trial:
+        """The cycle repeated ``k`` times back to back (for scaling benchmarks)."""
+        if k == 1:
+            return self
+        dt = self.time[-1] - self.time[0] + (self.time[1] - self.time[0])
+        time = np.concatenate([self.time + i * dt for i in range(k)])
+
+        def rep(x):
+            return None if x is None else np.concatenate([x] * k)
+
+        return replace(
+            self, name=f"{self.name} x{k}", time=time, q=rep(self.q), v=rep(self.v),
+            a=rep(self.a), pole_force=rep(self.pole_force),
+            external={n: rep(f) for n, f in self.external.items()},
+            contact_active=rep(self.contact_active), metadata=dict(self.metadata))
