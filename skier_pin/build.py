@@ -68,6 +68,7 @@ from typing import Any
 import numpy as np
 
 from .errors import ReferenceDataError
+from .io import write_atomic
 
 FORMAT = "skier-pin-muscles/1"
 
@@ -902,21 +903,15 @@ assigned. The poles and these changes are skier-pin's (Apache-2.0).
 """
 
 
-def _write_atomic(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-
-
 def write(spec: SkierSpec, out_dir: str | os.PathLike[str], stem: str = "skier") -> dict[str, Path]:
     """Write ``<stem>.urdf``, ``<stem>.muscles.json`` and ``NOTICE`` atomically."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     paths = {"urdf": out / f"{stem}.urdf", "muscles": out / f"{stem}.muscles.json",
              "notice": out / "NOTICE"}
-    _write_atomic(paths["urdf"], urdf_text(spec))
-    _write_atomic(paths["muscles"], json.dumps(muscle_document(spec), indent=1) + "\n")
-    _write_atomic(paths["notice"], NOTICE_TEXT)
+    write_atomic(paths["urdf"], urdf_text(spec))
+    write_atomic(paths["muscles"], json.dumps(muscle_document(spec), indent=1) + "\n")
+    write_atomic(paths["notice"], NOTICE_TEXT)
     return paths
 
 

@@ -34,6 +34,7 @@ import pinocchio as pin
 import recruitment as rc
 
 from .dynamics import ContactSpec, InverseDynamics
+from .io import write_atomic
 from .errors import FrameFailure, SkierPinError, UnknownNameError
 from .model import SkierModel
 from .muscles import MuscleParameters, get_muscle_model
@@ -164,14 +165,6 @@ class Result:
         files["summary.json"] = write_atomic(
             out / "summary.json", json.dumps(_jsonable(self.summary()), indent=1) + "\n")
         return files
-
-
-def write_atomic(path: Path, text: str) -> Path:
-    """Write ``text`` to ``path`` through a temporary file and an atomic rename."""
-    tmp = path.with_name(path.name + ".tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
-    return path
 
 
 def _jsonable(x: Any) -> Any:
