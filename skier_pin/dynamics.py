@@ -101,7 +101,8 @@ class InverseDynamics:
                 pm.addFrame(pin.Frame(fname, fr.parentJoint, body, placement,
                                       pin.FrameType.OP_FRAME))
             self.point_frames.append(pm.getFrameId(fname))
-        self.weld_frames = [model.frame_id(f"calcn_{s}") for s in ("r", "l")]
+        self.weld_frames = [model.frame_id(f"calcn_{s}") for s in ("r", "l")
+                            if self.contact.kind == "weld"]
         model.data = pm.createData()
         model._frame_ids = {f.name: k for k, f in enumerate(pm.frames)}
         self.data = model.data

@@ -179,19 +179,39 @@ class SkierModel:
     """
 
     def __init__(self, urdf: str | os.PathLike[str], muscles: str | os.PathLike[str]) -> None:
-        self.urdf_path = Path(urdf)
-        self.muscles_path = Path(muscles)
-        validate_urdf(self.urdf_path)
-        doc = read_muscle_file(self.muscles_path)
-        self.document = doc
+        urdf_path, muscles_path = Path(urdf), Path(muscles)
+        validate_urdf(urdf_path)
+        doc = read_muscle_file(muscles_path)
         try:
-            self.model = pin.buildModelFromUrdf(str(self.urdf_path), pin.JointModelFreeFlyer())
+            pm = pin.buildModelFromUrdf(str(urdf_path), pin.JointModelFreeFlyer())
         except Exception as exc:  # pinocchio raises std::invalid_argument etc.
-            raise ModelFileError(self.urdf_path, f"Pinocchio could not build the model: {exc}") \
+            raise ModelFileError(urdf_path, f"Pinocchio could not build the model: {exc}") \
                 from exc
-        self.data = self.model.createData()
-        self.couplings = Couplings(self.model, doc.get("couplings", []), str(self.muscles_path))
-        self.paths = MusclePaths(self.model, doc["muscles"], str(self.muscles_path))
+        couplings = Couplings(pm, doc.get("couplings", []), str(muscles_path))
+        paths = MusclePaths(pm, doc["muscles"], str(muscles_path))
+        self._setup(pm, couplings, paths, doc, urdf_path, muscles_path)
+
+    @classmethod
+    def from_parts(cls, model: pin.Model, couplings: Any, paths: Any, document: dict[str, Any],
+                   urdf_path: Path, muscles_path: Path) -> SkierModel:
+        """A model from already-built parts (used by importers such as ``load_osim``).
+
+        ``couplings`` and ``paths`` must offer the interfaces of :class:`Couplings` and
+        :class:`MusclePaths`; ``document`` the muscle file's keys (``muscles`` with
+        F_max, L_opt, L_slack, pennation, v_max, group; ``coordinates``; ``contacts``).
+        """
+        self = cls.__new__(cls)
+        self._setup(model, couplings, paths, document, Path(urdf_path), Path(muscles_path))
+        return self
+
+    def _setup(self, pm: pin.Model, couplings: Any, paths: Any, doc: dict[str, Any],
+               urdf_path: Path, muscles_path: Path) -> None:
+        self.urdf_path, self.muscles_path = urdf_path, muscles_path
+        self.document = doc
+        self.model = pm
+        self.data = pm.createData()
+        self.couplings = couplings
+        self.paths = paths
         mus = doc["muscles"]
         self.muscle_names = [m["name"] for m in mus]
         self.muscle_groups = [m["group"] for m in mus]

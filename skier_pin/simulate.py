@@ -238,7 +238,9 @@ class FrameSolver:
         self.solver_name = solver
         self.reactions = reactions
         pm = model.model
-        self.tip_frames = [model.frame_id(f"pole_tip_{s}") for s in ("r", "l")]
+        # models without poles (imported OpenSim models, ...) simply have no pole loads
+        self.tip_frames = [model.frame_id(f"pole_tip_{s}") for s in ("r", "l")
+                           if pm.existFrame(f"pole_tip_{s}")]
         self._pm = pm
 
     def solve_frame(self, trial: Trial, k: int) -> dict[str, Any]:
@@ -254,7 +256,7 @@ class FrameSolver:
         lin = self.muscles.linearize(st.length, st.speed)
         fmax = self.params.F_max
         pole_world = np.zeros((2, 3))
-        forces = {}
+        forces: dict[str, Any] = {}
         for s, fid in enumerate(self.tip_frames):
             pin.updateFramePlacement(pm, data, fid)
             axis = data.oMf[fid].rotation[:, 0]
@@ -265,9 +267,10 @@ class FrameSolver:
             forces[frame] = forces.get(frame, 0.0) + f[k]
         active = None if trial.contact_active is None else trial.contact_active[k]
         eq = self.dyn.equations(q, v, a, forces, active, kinematics_done=True, g=g)
-        tip_vel = np.array([pin.getFrameVelocity(pm, data, fid,
-                                                 pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear
-                            for fid in self.tip_frames])
+        tip_vel = np.zeros((2, 3))
+        for s, fid in enumerate(self.tip_frames):
+            tip_vel[s] = pin.getFrameVelocity(pm, data, fid,
+                                              pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear
         A = moment_arm * (fmax * lin.H)[None, :]
         b = eq.tau - moment_arm @ (fmax * lin.f0)
         B = np.concatenate([eq.B, self._reserve_cols], axis=1)
