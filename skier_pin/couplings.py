@@ -103,6 +103,12 @@ class Couplings:
         self._g_rows = np.array(rows + list(self._dep_v), dtype=int)
         self._g_cols = np.array(cols + list(6 + self._drv), dtype=int)
         self._n_const = len(rows)
+        # fixed sparsity pattern of G: only its values change with q
+        nnz = len(self._g_rows)
+        pattern = sp.csr_matrix((np.arange(1, nnz + 1, dtype=float),
+                                 (self._g_rows, self._g_cols)), shape=(self.nv_full, self.nv))
+        self._g_order = pattern.data.astype(int) - 1
+        self._g_indices, self._g_indptr = pattern.indices, pattern.indptr
 
     # ------------------------------------------------------------------ checks
     def _check(self, x: np.ndarray, n: int, what: str) -> np.ndarray:
@@ -142,7 +148,8 @@ class Couplings:
         """G = d q_full / d q (nv_full x nv), sparse."""
         qj = np.asarray(q, float)[7:]
         vals = np.concatenate([np.ones(self._n_const), self._poly(self._dcoef, qj[self._drv])])
-        return sp.csr_matrix((vals, (self._g_rows, self._g_cols)), shape=(self.nv_full, self.nv))
+        return sp.csr_matrix((vals[self._g_order], self._g_indices, self._g_indptr),
+                             shape=(self.nv_full, self.nv))
 
     def jacobian_dense(self, q: np.ndarray) -> np.ndarray:
         return self.jacobian(q).toarray()

@@ -271,8 +271,9 @@ class FrameSolver:
         for s, fid in enumerate(self.tip_frames):
             tip_vel[s] = pin.getFrameVelocity(pm, data, fid,
                                               pin.ReferenceFrame.LOCAL_WORLD_ALIGNED).linear
-        A = moment_arm * (fmax * lin.H)[None, :]
-        b = eq.tau - moment_arm @ (fmax * lin.f0)
+        # rows: coordinates; columns: elements (moment_arm is elements x coordinates)
+        A = moment_arm.T * (fmax * lin.H)[None, :]
+        b = eq.tau - moment_arm.T @ (fmax * lin.f0)
         B = np.concatenate([eq.B, self._reserve_cols], axis=1)
         nres = self._reserve_cols.shape[1]
         free_lower = np.concatenate([eq.free_lower, np.full(nres, -np.inf)])
