@@ -1,0 +1,1 @@
+"""Benchmarks of skier-pin (``skier-pin bench``)."""

@@ -1,0 +1,397 @@
+"""The benchmark harness behind ``skier-pin bench``.
+
+Per-frame times of every stage on the shipped double-poling cycles, the whole-cycle
+wall time of the three styles, side-by-side references run in the same process and
+scaling with the number of elements and frames.
+
+Stages (each timed per frame, warm-up excluded, median / min / max over frames and
+repeats):
+
+``geometry``            couplings + Pinocchio Jacobians + all path lengths, speeds and
+                        moment arms (``MusclePaths.compute`` + G)
+``inverse_dynamics``    RNEA, pole loads, contact matrix (``InverseDynamics.equations``)
+``hill_linearization``  the elastic-tendon Hill model's f0 and H (``Hill.linearize``);
+                        ``constant_linearization`` for comparison
+``solve_p2`` ...        the recruitment solve alone on a warm, persistent Recruiter:
+                        polynomial p = 2, p = 3, strict min/max, min/max + aux
+``frame_*``             a whole frame end to end (``FrameSolver.solve_frame``)
+
+References (ratios in ``ratios``): MuJoCo's ``mj_fwdPosition`` on MyoBody + MyoArm
+(kinematics and tendons in C) against our geometry; a naive one-shot qpsolvers QP per
+frame without warm start against our persistent p = 2 solve; OpenSim's
+StaticOptimization when :mod:`skier_pin.osim` provides a comparison.
+"""
+
+from __future__ import annotations
+
+import copy
+import json
+import os
+import platform
+import statistics
+import sys
+import time
+from importlib import metadata
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+STYLES = ("straight_leg", "heel_lift", "knee_bend")
+
+
+def _stats(samples: list[float]) -> dict[str, float]:
+    ms = [s * 1e3 for s in samples]
+    return {"median": statistics.median(ms), "min": min(ms), "max": max(ms), "n": len(ms)}
+
+
+def _time_frames(fn: Callable[[int], Any], frames: list[int], repeats: int,
+                 warmup: int = 3) -> list[float]:
+    for k in frames[:warmup]:
+        fn(k)
+    out = []
+    for _ in range(repeats):
+        for k in frames:
+            t = time.perf_counter()
+            fn(k)
+            out.append(time.perf_counter() - t)
+    return out
+
+
+def machine_info() -> dict[str, Any]:
+    cpu = platform.processor() or ""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.startswith("model name"):
+                    cpu = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    pkgs = {}
+    for name in ("skier-pin", "pin", "proxsuite", "qpsolvers", "highspy", "numpy", "scipy",
+                 "mujoco", "opensim"):
+        try:
+            pkgs[name] = metadata.version(name)
+        except metadata.PackageNotFoundError:
+            pkgs[name] = None
+    return {"cpu": cpu, "cores": os.cpu_count(), "python": sys.version.split()[0],
+            "platform": platform.platform(), "packages": pkgs,
+            "blas_threads": os.environ.get("SKIER_PIN_BLAS_THREADS", "1")}
+
+
+def split_elements(model, k: int):
+    """The model with every element split into ``k`` identical parts of F_max / k."""
+    from skier_pin.model import SkierModel
+    from skier_pin.paths import MusclePaths
+
+    if k == 1:
+        return model
+    doc = copy.deepcopy(model.document)
+    muscles = []
+    for m in doc["muscles"]:
+        for i in range(k):
+            e = dict(m)
+            e["name"] = f"{m['name']}#{i}"
+            e["F_max"] = m["F_max"] / k
+            muscles.append(e)
+    doc["muscles"] = muscles
+    pm = model.model
+    paths = MusclePaths(pm, muscles, f"{model.muscles_path} (split x{k})")
+    return SkierModel.from_parts(pm, model.couplings, paths, doc, model.urdf_path,
+                                 model.muscles_path)
+
+
+def bench_stages(model, trial, repeats: int) -> dict[str, dict[str, float]]:
+    import pinocchio as pin
+
+    import recruitment as rc
+    from skier_pin.simulate import FrameSolver
+
+    out: dict[str, dict[str, float]] = {}
+    frames = list(range(trial.n_frames))
+    cp, pm = model.couplings, model.model
+    fs = FrameSolver(model, "hill", rc.Polynomial(2), reactions=False)
+    data = fs.dyn.data
+
+    def geometry(k):
+        q, v = trial.q[k], trial.v[k]
+        qf, vf = cp.expand_q(q), cp.expand_v(q, v)
+        pin.computeJointJacobians(pm, data, qf)
+        st = model.paths.compute(data, qf, vf, kinematics_done=True)
+        return -np.asarray(st.dldq @ cp.jacobian(q)), st
+
+    out["geometry"] = _stats(_time_frames(geometry, frames, repeats))
+    states = [geometry(k)[1] for k in frames]
+
+    def dynamics(k):
+        return fs.dyn.equations(trial.q[k], trial.v[k], trial.a[k], None,
+                                None if trial.contact_active is None
+                                else trial.contact_active[k])
+
+    out["inverse_dynamics"] = _stats(_time_frames(dynamics, frames, repeats))
+    from skier_pin.muscles import get_muscle_model
+
+    for name in ("hill", "constant"):
+        mm = get_muscle_model(name, fs.params)
+        out[f"{name}_linearization"] = _stats(_time_frames(
+            lambda k, mm=mm: mm.linearize(states[k].length, states[k].speed), frames, repeats))
+    crits = {"solve_p2": rc.Polynomial(2), "solve_p3": rc.Polynomial(3),
+             "solve_minmax": rc.MinMax(), "solve_minmax_aux": rc.MinMax(aux=1e-2)}
+    # recruitment problems of the real cycle (Hill), built once
+    problems = [_problem(fs, trial, k) for k in frames]
+    for label, crit in crits.items():
+        rec = rc.Recruiter(crit, n=model.n_muscles, k=model.nv, m=problems[0]["B"].shape[1])
+        w = rc.decomposition_weights(model.parameters.F_max, model.muscle_groups,
+                                     getattr(crit, "p", None) or float("inf"))
+        out[label] = _stats(_time_frames(
+            lambda k, rec=rec, w=w: rec.solve(weights=w, **problems[k]), frames, repeats))
+    naive = _naive_solver()
+    if naive is not None:
+        w2 = rc.decomposition_weights(model.parameters.F_max, model.muscle_groups, 2.0)
+        try:
+            out["solve_p2_naive_qpsolvers"] = _stats(_time_frames(
+                lambda k: rc.solve(criterion=rc.Polynomial(2), weights=w2, solver=naive,
+                                   **problems[k]), frames, max(1, repeats // 2)))
+        except Exception as exc:  # report, do not hide: the baseline is optional
+            out["solve_p2_naive_qpsolvers"] = {"error": str(exc)}
+    for label, crit, mm in (("frame_p2_hill", rc.Polynomial(2), "hill"),
+                            ("frame_minmax_hill", rc.MinMax(), "hill"),
+                            ("frame_p2_constant", rc.Polynomial(2), "constant")):
+        fsk = FrameSolver(model, mm, crit, reactions=False)
+        out[label] = _stats(_time_frames(lambda k, fsk=fsk: fsk.solve_frame(trial, k), frames,
+                                         max(1, repeats // 2)))
+    return out
+
+
+def _naive_solver() -> str | None:
+    import recruitment as rc
+
+    names = rc.available_solvers()
+    for n in ("qpsolvers:proxqp", "qpsolvers:clarabel", "qpsolvers:daqp"):
+        if n in names:
+            return n
+    return None
+
+
+def _problem(fs, trial, k) -> dict[str, Any]:
+    """The recruitment inputs of frame k (same construction as FrameSolver.solve_frame)."""
+    import pinocchio as pin
+
+    sk, pm, data = fs.model, fs._pm, fs.dyn.data
+    cp = sk.couplings
+    q, v, a = trial.q[k], trial.v[k], trial.a[k]
+    qf, vf = cp.expand_q(q), cp.expand_v(q, v)
+    pin.computeJointJacobians(pm, data, qf)
+    st = sk.paths.compute(data, qf, vf, kinematics_done=True)
+    g = cp.jacobian(q)
+    r = -np.asarray(st.dldq @ g)
+    lin = fs.muscles.linearize(st.length, st.speed)
+    forces = {}
+    for s, fid in enumerate(fs.tip_frames):
+        pin.updateFramePlacement(pm, data, fid)
+        axial = 0.0 if trial.pole_force is None else trial.pole_force[k, s]
+        forces[pm.frames[fid].name] = -axial * data.oMf[fid].rotation[:, 0]
+    active = None if trial.contact_active is None else trial.contact_active[k]
+    eq = fs.dyn.equations(q, v, a, forces, active, kinematics_done=True, g=g)
+    fmax = fs.params.F_max
+    return {"A": r.T * (fmax * lin.H)[None, :], "b": eq.tau - r.T @ (fmax * lin.f0),
+            "B": eq.B, "free_lower": eq.free_lower, "free_upper": eq.free_upper,
+            "lower": 0.0, "upper": 1.0}
+
+
+def bench_mujoco(model, trial, repeats: int) -> dict[str, Any] | None:
+    """MuJoCo's mj_fwdPosition on MyoBody and MyoArm (its C kinematics and tendons)."""
+    try:
+        import mujoco
+
+        from skier_pin.build import find_reference
+        ref = find_reference()
+    except Exception as exc:  # optional reference
+        return {"error": f"MuJoCo reference unavailable: {exc}"}
+    out = {}
+    total = []
+    for part in ("body/myobody.xml", "arm/myoarm.xml"):
+        m = mujoco.MjModel.from_xml_path(str(ref / part))
+        d = mujoco.MjData(m)
+        rng = np.random.default_rng(0)
+        qs = [m.qpos0 + rng.normal(0, 0.1, m.nq) * (m.jnt_type[0] != 0) for _ in range(20)]
+        samples = []
+        for _ in range(repeats):
+            for qp in qs:
+                d.qpos[:] = qp
+                t = time.perf_counter()
+                mujoco.mj_fwdPosition(m, d)
+                samples.append(time.perf_counter() - t)
+        out[part] = _stats(samples)
+        total.append(out[part]["median"])
+    # the skier has MyoBody + two arms
+    out["skier_equivalent_median_ms"] = total[0] + 2 * total[1]
+    return out
+
+
+def bench_cycles(model, repeats: int = 1) -> dict[str, float]:
+    import recruitment as rc
+    from skier_pin import motion
+    from skier_pin.simulate import FrameSolver, simulate
+
+    fs = FrameSolver(model, "hill", rc.MinMax(), reactions=False)
+    out = {}
+    total = 0.0
+    for style in STYLES:
+        trial = motion.load_shipped(style, "medium", model)
+        simulate(model, trial.frames(slice(0, 2)), solver_state=fs, metrics=False,
+                 progress=False, reactions=False)
+        t = time.perf_counter()
+        r = simulate(model, trial, solver_state=fs, metrics=True, progress=False,
+                     reactions=False)
+        dt = time.perf_counter() - t
+        out[style] = dt
+        out[f"{style}_failed_frames"] = len(r.failed)
+        total += dt
+    out["all_three_styles"] = total
+    return out
+
+
+def bench_scaling(model, trial, ks=(1, 2, 4), tiles=(1, 4, 16)) -> dict[str, Any]:
+    import recruitment as rc
+    from skier_pin.simulate import FrameSolver, simulate
+
+    out: dict[str, Any] = {"elements": [], "frames": []}
+    for k in ks:
+        mk = split_elements(model, k)
+        fs = FrameSolver(mk, "hill", rc.Polynomial(2), reactions=False)
+        simulate(mk, trial.frames(slice(0, 2)), solver_state=fs, metrics=False, progress=False,
+                 reactions=False)
+        t = time.perf_counter()
+        simulate(mk, trial, solver_state=fs, metrics=False, progress=False, reactions=False)
+        dt = time.perf_counter() - t
+        out["elements"].append({"k": k, "n_elements": mk.n_muscles, "wall_s": dt,
+                                "per_frame_ms": dt / trial.n_frames * 1e3})
+    fs = FrameSolver(model, "hill", rc.Polynomial(2), reactions=False)
+    for tile in tiles:
+        tr = trial.tiled(tile)
+        t = time.perf_counter()
+        simulate(model, tr, solver_state=fs, metrics=False, progress=False, reactions=False)
+        dt = time.perf_counter() - t
+        out["frames"].append({"tiles": tile, "n_frames": tr.n_frames, "wall_s": dt,
+                              "per_frame_ms": dt / tr.n_frames * 1e3})
+    return out
+
+
+BUDGET_MS = {"geometry": 1.0, "solve_p2": 2.0, "solve_p3": 5.0, "hill_extra": 1.0,
+             "solve_minmax": 20.0}
+
+
+def run(quick: bool = False, json_path: str | None = None, out_dir: str | None = None) -> int:
+    """Run the benchmarks, print a table, write JSON (and the scaling plot)."""
+    import skier_pin as sp
+    from skier_pin import motion
+
+    repeats = 1 if quick else 3
+    model = sp.load_skier()
+    trial = motion.load_shipped("heel_lift", "medium", model)
+    if quick:
+        trial = trial.frames(slice(0, trial.n_frames, 4))
+    result: dict[str, Any] = {"machine": machine_info(), "quick": quick,
+                              "trial": {"name": trial.name, "n_frames": trial.n_frames},
+                              "model": {"n_muscles": model.n_muscles, "nv": model.nv}}
+    t0 = time.perf_counter()
+    stages = bench_stages(model, trial, repeats)
+    result["per_frame_ms"] = stages
+    result["mujoco"] = bench_mujoco(model, trial, repeats)
+    result["cycle_wall_s"] = bench_cycles(model) if not quick else {}
+    result["scaling"] = bench_scaling(model, trial, ks=(1, 2) if quick else (1, 2, 4),
+                                      tiles=(1, 4) if quick else (1, 4, 16))
+    med = {k: v.get("median") for k, v in stages.items() if isinstance(v, dict)}
+    ratios = {}
+    mj = result["mujoco"] or {}
+    if "skier_equivalent_median_ms" in mj:
+        ratios["geometry_vs_mujoco_fwdPosition"] = med["geometry"] / mj[
+            "skier_equivalent_median_ms"]
+    if med.get("solve_p2_naive_qpsolvers"):
+        ratios["naive_qpsolvers_vs_persistent_p2"] = med["solve_p2_naive_qpsolvers"] / med[
+            "solve_p2"]
+    result["ratios"] = ratios
+    hill_extra = med["hill_linearization"] - med["constant_linearization"]
+    result["budget"] = {
+        "geometry_ms": {"budget": 1.0, "measured": med["geometry"]},
+        "polynomial_p2_ms": {"budget": 2.0, "measured": med["solve_p2"]},
+        "polynomial_p3_ms": {"budget": 5.0, "measured": med["solve_p3"]},
+        "hill_extra_ms": {"budget": 1.0, "measured": hill_extra},
+        "strict_minmax_ms": {"budget": 20.0, "measured": med["solve_minmax"]},
+        "three_styles_cycle_wall_s": {"budget": 5.0,
+                                      "measured": result["cycle_wall_s"].get("all_three_styles")},
+    }
+    for v in result["budget"].values():
+        v["met"] = None if v["measured"] is None else bool(v["measured"] <= v["budget"])
+    result["wall_time_s"] = time.perf_counter() - t0
+    _print(result)
+    out = Path(out_dir or "out/bench")
+    out.mkdir(parents=True, exist_ok=True)
+    from skier_pin.io import write_atomic
+
+    text = json.dumps(result, indent=1, default=float) + "\n"
+    write_atomic(Path(json_path) if json_path else out / "bench.json", text)
+    _plot_scaling(result["scaling"], out)
+    return 0
+
+
+def _print(result: dict[str, Any]) -> None:
+    print(f"machine: {result['machine']['cpu']} ({result['machine']['cores']} cores)")
+    print(f"{'stage':32s} {'median':>9s} {'min':>9s} {'max':>9s}  [ms per frame]")
+    for k, v in result["per_frame_ms"].items():
+        if "median" in v:
+            print(f"{k:32s} {v['median']:9.3f} {v['min']:9.3f} {v['max']:9.3f}")
+        else:
+            print(f"{k:32s} {v}")
+    for k, v in result["budget"].items():
+        meas = v["measured"]
+        shown = "n/a" if meas is None else f"{meas:.3f}"
+        print(f"budget {k:28s} {shown:>9s} <= {v['budget']:<6} met={v['met']}")
+    for k, v in result["ratios"].items():
+        print(f"ratio {k:30s} {v:.2f}")
+
+
+def _plot_scaling(scaling: dict[str, Any], out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(1, 2, figsize=(9, 3.5))
+    e = scaling["elements"]
+    ax[0].plot([r["n_elements"] for r in e], [r["per_frame_ms"] for r in e], "o-")
+    ax[0].set_xlabel("muscle elements")
+    ax[0].set_ylabel("per frame [ms] (Hill, p = 2)")
+    f = scaling["frames"]
+    ax[1].plot([r["n_frames"] for r in f], [r["wall_s"] for r in f], "o-")
+    ax[1].set_xlabel("frames")
+    ax[1].set_ylabel("wall time [s]")
+    for a in ax:
+        a.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out / "scaling.png", dpi=120)
+    plt.close(fig)
+    lines = ["| elements | per frame [ms] |", "|---|---|"]
+    lines += [f"| {r['n_elements']} | {r['per_frame_ms']:.2f} |" for r in e]
+    lines += ["", "| frames | wall [s] | per frame [ms] |", "|---|---|---|"]
+    lines += [f"| {r['n_frames']} | {r['wall_s']:.2f} | {r['per_frame_ms']:.2f} |" for r in f]
+    from skier_pin.io import write_atomic
+
+    write_atomic(out / "scaling.md", "\n".join(lines) + "\n")
+
+
+def main(argv: list[str] | None = None) -> int:
+    import argparse
+
+    p = argparse.ArgumentParser(description="skier-pin benchmarks")
+    p.add_argument("--quick", action="store_true")
+    p.add_argument("--json", default=None)
+    p.add_argument("--out", default="out/bench")
+    a = p.parse_args(argv)
+    return run(a.quick, a.json, a.out)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    raise SystemExit(main())
