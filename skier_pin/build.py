@@ -51,7 +51,7 @@ whole element, or a fibre outside MuJoCo's own active range at the standing refe
 posture (their lengthranges are not physiological); for those the fibre is taken as
 optimal at the reference posture and L_mt(ref) is split with the median fibre fraction
 of the well-posed elements of the same source model (:func:`_fix_parameters`). The element's
-``parameter_source`` says which rule was used. MuJoCo's muscle has no pennation: the
+``parameter_source`` says which rule was used. v_max is 10 L_opt/s for every element (see :data:`DEFAULT_V_MAX`). MuJoCo's muscle has no pennation: the
 pennation angle at optimal length is 0 for every element (a documented deviation
 from the seed's model; the Hill model in :mod:`skier_pin.muscles` supports it).
 """
@@ -102,6 +102,11 @@ ARM_LIGAMENTS = ("s_glenohum_ligament", "m_glenohum_ligament", "i_glenohum_ligam
 LOWER_BODY_SEGMENTS = ("femur", "tibia", "patella", "talus", "calcn", "toes")
 
 MIRROR = np.diag([1.0, 1.0, -1.0])
+
+#: Maximum contraction velocity [L_opt/s] for every element (De Groote et al. 2016).
+#: MuJoCo's gainprm[6] (vmax, 1.5 or 10 in MyoSuite) belongs to MuJoCo's own
+#: force-velocity curve and is not transferred; it is kept under "mujoco".
+DEFAULT_V_MAX = 10.0
 
 
 # ----------------------------------------------------------------------------- data
@@ -430,7 +435,7 @@ class _Source:
                 "L_slack": float(lr[a, 0] - g[a, 0] * l0),
                 "L_star": float(lr[a, 0] + (1.0 - g[a, 0]) * l0),
                 "pennation": 0.0,
-                "v_max": float(g[a, 6]),
+                "v_max": DEFAULT_V_MAX,
                 "mujoco": {
                     "gainprm": [float(x) for x in g[a, :9]],
                     "lengthrange": [float(lr[a, 0]), float(lr[a, 1])],

@@ -1,0 +1,1319 @@
+"""Muscle models: the affine map from activation to tendon force, ``F_t = F_max (f0 + H a)``.
+
+Specification: Holmberg (2012), sections 3.4 and 3.5, equations (17)-(31). For every
+musculotendon element and one frame, the path geometry gives the musculotendon length
+``L_mt`` [m] and its lengthening speed ``L_mt_dot`` [m/s] (positive = lengthening). A
+model returns, per element, the normalised tendon force at zero activation ``f0`` and the
+gain ``H`` (eqs. 21-22, ``a1 - a0 = 1``) so that ``F_t = F_max (f0 + H a)`` for the
+recruitment problem (eq. 28 / 30), plus the fibre states behind them.
+
+Models (:func:`get_muscle_model` by name, or the classes):
+
+``"constant"`` -- :class:`ConstantForce` (seed 3.5)
+    ``f_l = f_v = 1, f_pe = 0, theta = 0``: ``f0 = 0``, ``H = 1``, ``F_m = F_max a``
+    (eq. 31). Fibre lengths are reported for bookkeeping only, as if the tendon were rigid
+    at its slack length and the fibre unpennated (they do not enter the force).
+
+``"hill"`` -- :class:`Hill` (seed 3.4, elastic tendon)
+    Three-element model: tendon in series with the contractile element (CE) and the
+    parallel elastic element (PE). Pennation with constant fibre thickness,
+    ``L_ce sin(theta) = h = L_opt sin(alpha_opt)``; ``L_mt = L_t + L_ce cos(theta)`` (18);
+    ``l_t = (L_t - L_slack)/L_slack`` (19), ``l_ce = L_ce/L_opt`` (20). The contraction
+    equation (17)
+
+        ``f_t(L_t/L_slack) - (f_pe(l_ce) + a f_l(l_ce) f_v(l_ce_dot)) cos(theta) = 0``
+
+    is solved at ``a = 0`` (eq. 23) and ``a = 1`` (eq. 24); ``H = f_t1 - f_t0`` (22). The
+    fibre speed follows the seed's assumption ``L_t_dot = 0`` (eq. 27):
+    ``L_ce_dot = L_mt_dot cos(theta)`` with theta the pennation at the solved fibre length,
+    ``l_ce_dot = L_ce_dot / (L_opt v_max)``.
+
+``"rigid"`` -- :class:`RigidTendonHill` (OpenSim StaticOptimization "use muscle physiology")
+    ``L_t = L_slack``, ``L_ce cos(theta) = L_mt - L_slack``, ``L_ce_dot = L_mt_dot cos(theta)``;
+    ``f0 = f_pe cos(theta)``, ``H = f_l f_v cos(theta)``. Exactly affine in ``a``.
+
+Solving the Hill model (one scalar equation per element, all elements at once)
+-----------------------------------------------------------------------------
+The unknown is the fibre length projected on the line of action,
+``x = L_ce cos(theta) = sqrt(L_ce**2 - h**2)`` (the seed's ``L_t = L_mt - sqrt(L_ce**2 - h**2)``
+written with ``x``; it is smooth at the fully pennated limit ``L_ce = h``, where ``x = 0``),
+so ``L_t = L_mt - x``, ``L_ce = sqrt(x**2 + h**2)``, ``cos(theta) = x/L_ce``. The solver
+works on the equivalent length residual ``G_a(x) = L_t - L_slack f_t^-1(F_fib cos(theta))``
+(tendon length minus the tendon length that would carry the fibre force; same sign and
+roots as the force residual of (17) where the tendon is taut, negative where it would be
+slack; nearly linear in ``x`` because the exponential tendon enters through a log):
+
+* ``G_a(0) > 0`` (the fibre pulls nothing along the tendon when perpendicular to it; for
+  ``alpha_opt = 0``, ``cos(theta) = 1`` at ``x = 0``, see FIBRE_AT_MIN_LENGTH below).
+* At ``x_s = L_mt - L_slack lt0`` the tendon is at its zero-force length ``lt0 L_slack``
+  (``lt0 = 1`` for the default curves) and ``G_a(x_s) <= 0``.
+* ``G_a`` is non-increasing in ``a`` (``f_l, f_v, cos(theta) >= 0``) and ``G_0`` is
+  decreasing in ``x``: the ``a = 0`` root is unique.
+
+Rules, all vectorised (no Python loop over elements):
+
+* ``a = 0`` (solved first): if ``x_s <= L_opt cos(alpha_opt)`` (the MTU is too short to
+  stretch both the tendon and the fibre past ``l_ce = 1``) the tendon is slack: ``f0 = 0``
+  and the fibre is placed with the tendon exactly at its zero-force length, ``x0 = x_s``
+  (status ``TENDON_SLACK``; any ``x`` up to ``min(L_opt cos(alpha_opt), L_mt)`` would also
+  give zero force). Otherwise the unique root lies in ``(L_opt cos(alpha_opt), x_s)``.
+* ``a > 0``: the root returned is the *largest* root in ``[0, x0]`` (the equilibrium
+  reached by a fibre shortening from rest as activation rises; ``G_a(x0) <= 0``). With a
+  compliant tendon (``L_slack/L_opt`` >~ 20) and the fibre on the descending limb of
+  ``f_l``, eq. (17) can have three roots. Uniqueness is first *proved* per element with a
+  cheap sufficient condition for ``G_a`` to be strictly decreasing on ``[0, x0]``: the
+  fibre is on the ascending limb (``l_ce(x0) <= 1.013``), or, without pennation,
+  ``(L_slack/L_opt)/kT < min_l (s f_l + f_pe + c3)/(-s f_l' - f_pe')`` with
+  ``s = a f_v`` (tabulated; about ``L_slack/L_opt < 23`` at ``s = 1``), or, with
+  pennation, a cruder bound on the negative slope of the fibre force along the tendon
+  (descending limb + the pennation/velocity term of eq. 27). Elements that fail the
+  proof are scanned on ``n_scan`` equal cells of the fibre-length range where ``G`` can
+  increase at all (``l_ce`` between 1.013 and ``l_cut(a f_v)``, or all of ``[0, x0]``
+  when the pennation/velocity term is not bounded), the rightmost grid maximum is probed
+  once more at its parabolic vertex, and the last cell with a sign change is refined.
+  Positive excursions of ``G`` narrower than a scan cell can still be missed (near a
+  fold of the equilibrium curve); the guarantee for scanned elements is "largest sign
+  change found on the grid". In a stress test of 40 000 elements with ``L_slack/L_opt``
+  in 15-80 (about 1 500 with several roots) one element got the smaller root. The rule
+  makes ``F_t`` non-decreasing in ``a`` and ``H >= 0`` (``x1`` is also clipped to
+  ``<= x0``, which only matters at solver tolerance).
+* If the fibre force along the tendon is zero at ``x0`` (e.g. ``f_v = 0`` when shortening
+  faster than ``v_max``), ``x1 = x0``; if then the tendon is slack the status is
+  ``TENDON_SLACK`` (zero force).
+* If ``x_s <= 0`` the MTU is shorter than the tendon's zero-force length: no force can be
+  transmitted (status ``MTU_SHORT``; ``f0 = H = 0``, fibre at its minimum length ``h``,
+  i.e. ``x = 0``). This signals inconsistent geometry/parameters.
+* If ``G_a(0) <= 0`` (only possible for ``alpha_opt = 0``, when the tendon is barely taut
+  and even a zero-length fibre pulls harder, ``f_l(0) = 1.8e-3``), no root exists: the
+  fibre is clamped at ``x = 0`` and the tendon force at that geometry is reported (status
+  ``FIBRE_AT_MIN_LENGTH``).
+* Refinement: vectorised Newton (analytic derivative): two plain steps clipped to the
+  bracket, then safeguarded -- bisection when a step leaves the bracket ``[lo, hi]``
+  (kept with ``G(lo) > 0 >= G(hi)``) and forced bisection every 8th iteration -- at most
+  ``max_iter`` iterations (status ``NOT_CONVERGED`` otherwise). Converged when the step
+  is below ``xtol`` or two Newton steps predict a next error ``s (s/s_prev)^2 < xtol``;
+  ``xtol = 1e-11 min(L_opt, L_slack e_T)`` (force error ~1e-11 F_max), floored at
+  ``2e-15 (L_opt + L_slack)``. Once three quarters of the elements have converged only
+  the rest are iterated.
+
+Intermediate activation (:meth:`MuscleModel.evaluate`): the contraction equation (17) is
+solved *again, exactly*, at the given activation with the same root finder and the same
+root-selection rule (not interpolated). ``F_m = F_max a f_l f_v`` (eq. 29) is the CE force,
+``F_pe = F_max f_pe`` the parallel elastic force (both along the fibre) and
+``F_t = F_max f_t`` the tendon force (``= (F_m + F_pe) cos(theta)`` at equilibrium). It
+generally differs from the linearised ``F_max (f0 + H a)`` (eq. 21 is the seed's
+linearisation); use :meth:`MuscleState.tendon_force` for the latter.
+
+Curves (De Groote, Kinney, Rao & Fregly 2016, Ann Biomed Eng 44(10):2922-2936)
+----------------------------------------------------------------------------
+Default :data:`OPENSIM_CURVES` = the constants of OpenSim's ``DeGrooteFregly2016Muscle``
+(checked against its header): active ``f_l(l) = sum_i b1i exp(-1/2 (l - b2i)^2 /
+(b3i + b4i l)^2)`` with the full-precision ``b`` (the paper's 3-digit values rounded;
+``b11`` adjusted so ``f_l(1) = 1``); force-velocity ``f_v(v) = d1 asinh(d2 v + d3) + d4``
+with OpenSim's ``d1 = -0.3211346127989808``, ``d4 = 0.8825327733249912`` (refitted so that
+``f_v(0) = 1`` and ``f_v(-1) = 0``; the paper's ``d1 = -0.318``, ``d4 = 0.886`` give
+``f_v(0) = 1.0023``, ``f_v(-1) = 0.012``), ``v`` = fibre lengthening speed / ``v_max``;
+tendon ``f_t(lt) = c1 exp(kT (lt - c2)) - c3`` with OpenSim's ``c1 = 0.2, c2 = 1, c3 = 0.2``
+(passes through ``(1, 0)``; the paper's ``c2 = 0.995, c3 = 0.25`` give ``f_t(1) = -0.012``)
+and ``kT = ln((1 + c3)/c1) / (1 + e_T - c2)`` from the tendon strain at ``F_max`` ``e_T``
+(per element, default 0.049, i.e. 4.9 %, ``kT = 36.57``; ``f_t(1 + e_T) = 1`` by
+construction, see :meth:`DeGrooteCurves.tendon_strain_at_one`). Passive ``f_pe(l) =
+(exp(kPE (l - 1)/e0) - 1)/(exp(kPE) - 1)``, ``kPE = 4``, ``e0 = 0.6``, as in the paper,
+clamped to 0 for ``l < 1`` (OpenSim instead shifts the curve to cross zero at
+``l = 0.2``, giving ``f_pe(1) = 0.018``; not used here). :data:`PAPER_CURVES` holds the
+paper's rounded constants (``d1 = -0.318, d4 = 0.886, c2 = 0.995, c3 = 0.25``; with
+``e_T = 0.04736`` it reproduces the paper's ``kT = 35``).
+
+Clamps: ``f_t = max(0, .)`` (a slack tendon carries no force; continuous), ``f_pe = 0``
+for ``l_ce < 1`` (kink at 1), ``f_v = max(0, .)`` for shortening faster than ``v_max``
+(no active force); no upper clamp for lengthening (``f_v(1) = 1.794``, grows like a log).
+:attr:`FibreState.outside_curve_domain` flags fibre states outside the curves' intended
+domain (``0.2 <= l_ce <= 1.8``, ``|l_ce_dot| <= 1``); they are still computed.
+
+Tendon slack lengths below ``1e-9 L_opt`` (e.g. ``L_slack = 0``, allowed by
+:class:`MuscleParameters`) are raised to ``1e-9 L_opt`` in the Hill model: a vanishing,
+effectively rigid tendon.
+
+Performance: ``Hill.linearize`` does one passive-only solve (``a = 0``) and one full
+solve (``a = 1``), typically 4-6 Newton iterations each, vectorised over elements; a model
+without any pennated element uses a cheaper kernel (``f_v`` is then constant in ``x``).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from enum import IntEnum
+from typing import Any, ClassVar
+
+import numpy as np
+
+from .errors import SkierPinError
+
+__all__ = [
+    "DEFAULT_TENDON_STRAIN",
+    "DEFAULT_V_MAX",
+    "MODEL_NAMES",
+    "OPENSIM_CURVES",
+    "PAPER_CURVES",
+    "ConstantForce",
+    "DeGrooteCurves",
+    "FibreState",
+    "Hill",
+    "MuscleForces",
+    "MuscleInputError",
+    "MuscleModel",
+    "MuscleParameters",
+    "MuscleState",
+    "RigidTendonHill",
+    "SolveStatus",
+    "get_muscle_model",
+]
+
+
+class MuscleInputError(SkierPinError, ValueError):
+    """Bad muscle parameters or per-frame inputs; the message names the element."""
+
+
+class SolveStatus(IntEnum):
+    """Per-element outcome of a fibre-length solve (stored as ``int8`` arrays)."""
+
+    CONVERGED = 0  #: root of eq. (17) found to tolerance, tendon taut
+    TENDON_SLACK = 1  #: tendon slack, zero force, tendon at its zero-force length
+    MTU_SHORT = 2  #: L_mt below the tendon's zero-force length: zero force, fibre at min
+    FIBRE_AT_MIN_LENGTH = 3  #: no root; fibre clamped at x = 0 (see module doc)
+    NOT_CONVERGED = 4  #: max_iter reached
+
+
+# ------------------------------------------------------------------------------ curves
+
+
+@dataclass(frozen=True)
+class DeGrooteCurves:
+    """Constants and (vectorised) evaluation of the De Groote et al. 2016 curves.
+
+    All functions take and return normalised quantities: fibre length ``l = L_ce/L_opt``,
+    fibre speed ``v = L_ce_dot/(L_opt v_max)`` (positive = lengthening), tendon length
+    ``lt = L_t/L_slack`` (note: the *ratio*, 1 at slack; eq. (19)'s strain is ``lt - 1``).
+    """
+
+    name: str
+    b: tuple[tuple[float, float, float, float], ...]
+    d1: float
+    d2: float
+    d3: float
+    d4: float
+    c1: float
+    c2: float
+    c3: float
+    kPE: float = 4.0
+    e0: float = 0.6
+
+    # --- active force-length
+    def active_force_length(self, l: Any) -> np.ndarray:
+        """``f_l(l)``: sum of three Gaussian-like terms."""
+        l = np.asarray(l, dtype=float)
+        out = np.zeros_like(l)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore", under="ignore"):
+            for b1, b2, b3, b4 in self.b:
+                out = out + b1 * np.exp(-0.5 * (l - b2) ** 2 / (b3 + b4 * l) ** 2)
+        return out
+
+    # --- passive force-length
+    def passive_force_length(self, l: Any) -> np.ndarray:
+        """``f_pe(l)``, 0 for ``l < 1``."""
+        l = np.asarray(l, dtype=float)
+        arg = np.minimum(self.kPE * (l - 1.0) / self.e0, 700.0)
+        val = (np.exp(arg) - 1.0) / math.expm1(self.kPE)
+        return np.where(l > 1.0, val, 0.0)
+
+    # --- force-velocity
+    def force_velocity(self, v: Any) -> np.ndarray:
+        """``f_v(v) = max(0, d1 asinh(d2 v + d3) + d4)``."""
+        v = np.asarray(v, dtype=float)
+        return np.maximum(self.d1 * np.arcsinh(self.d2 * v + self.d3) + self.d4, 0.0)
+
+    # --- tendon
+    def tendon_stiffness(self, strain_at_one: Any) -> np.ndarray:
+        """``kT`` such that ``f_t(1 + strain_at_one) = 1``."""
+        e = np.asarray(strain_at_one, dtype=float)
+        return math.log((1.0 + self.c3) / self.c1) / (1.0 + e - self.c2)
+
+    def tendon_strain_at_one(self, kT: Any) -> np.ndarray:
+        """Tendon strain ``lt - 1`` at ``f_t = 1`` (i.e. at ``F_max``) for stiffness ``kT``.
+
+        Default curves, ``e_T = 0.049``: 0.049 (4.9 %). Paper curves with ``kT = 35``: 0.04736.
+        """
+        kT = np.asarray(kT, dtype=float)
+        return self.c2 + math.log((1.0 + self.c3) / self.c1) / kT - 1.0
+
+    def tendon_zero_force_length(self, kT: Any) -> np.ndarray:
+        """``lt0`` where the unclamped curve crosses zero (1 for the default curves)."""
+        kT = np.asarray(kT, dtype=float)
+        return self.c2 + math.log(self.c3 / self.c1) / kT
+
+    def tendon_force_length(self, lt: Any, kT: Any) -> np.ndarray:
+        """``f_t(lt) = max(0, c1 exp(kT (lt - c2)) - c3)``."""
+        lt = np.asarray(lt, dtype=float)
+        arg = np.minimum(np.asarray(kT, dtype=float) * (lt - self.c2), 700.0)
+        return np.maximum(self.c1 * np.exp(arg) - self.c3, 0.0)
+
+
+_B_OPENSIM = (
+    (0.8150671134243542, 1.055033428970575, 0.162384573599574, 0.063303448465465),
+    (0.433004984392647, 0.716775413397760, -0.029947116970696, 0.200356847296188),
+    (0.1, 1.0, 0.353553390593274, 0.0),
+)
+
+#: OpenSim DeGrooteFregly2016Muscle constants (default).
+OPENSIM_CURVES = DeGrooteCurves(
+    name="opensim",
+    b=_B_OPENSIM,
+    d1=-0.3211346127989808,
+    d2=-8.149,
+    d3=-0.374,
+    d4=0.8825327733249912,
+    c1=0.2,
+    c2=1.0,
+    c3=0.2,
+)
+
+#: The paper's rounded constants (De Groote et al. 2016 supplement).
+PAPER_CURVES = DeGrooteCurves(
+    name="paper",
+    b=(
+        (0.815, 1.055, 0.162, 0.063),
+        (0.433, 0.717, -0.030, 0.200),
+        (0.100, 1.000, 0.354, 0.000),
+    ),
+    d1=-0.318,
+    d2=-8.149,
+    d3=-0.374,
+    d4=0.886,
+    c1=0.2,
+    c2=0.995,
+    c3=0.25,
+)
+
+#: Default tendon strain at F_max (OpenSim's ``tendon_strain_at_one_norm_force``).
+DEFAULT_TENDON_STRAIN = 0.049
+#: Default maximum contraction velocity [L_opt/s].
+DEFAULT_V_MAX = 10.0
+
+
+# -------------------------------------------------------------------------- parameters
+
+
+def _who(i: int, names: Sequence[str] | None) -> str:
+    if names is not None and 0 <= i < len(names):
+        return f"element {i} ({names[i]!r})"
+    return f"element {i}"
+
+
+@dataclass(frozen=True, eq=False)
+class MuscleParameters:
+    """Per-element Hill parameters (1-D float arrays of equal length ``n``, read-only).
+
+    Attributes:
+        F_max: maximum isometric force [N], > 0.
+        L_opt: optimal fibre length [m], > 0.
+        L_slack: tendon slack length [m], >= 0.
+        alpha_opt: pennation angle at optimal fibre length [rad], in [0, pi/2).
+        v_max: maximum contraction velocity [L_opt/s], > 0 (default 10).
+        tendon_strain: tendon strain at F_max (``L_t/L_slack - 1`` where ``f_t = 1``),
+            > 0 (default 0.049); sets ``kT`` (see :class:`DeGrooteCurves`).
+        names: optional element names, used in error messages.
+
+    Scalars for ``v_max`` / ``tendon_strain`` are broadcast. Invalid values raise
+    :class:`MuscleInputError` naming the first offending element.
+    """
+
+    F_max: np.ndarray
+    L_opt: np.ndarray
+    L_slack: np.ndarray
+    alpha_opt: np.ndarray
+    v_max: Any = DEFAULT_V_MAX
+    tendon_strain: Any = DEFAULT_TENDON_STRAIN
+    names: tuple[str, ...] | None = None
+
+    def __post_init__(self) -> None:
+        names = None if self.names is None else tuple(str(s) for s in self.names)
+        object.__setattr__(self, "names", names)
+        F = np.asarray(self.F_max, dtype=float)
+        if F.ndim != 1:
+            raise MuscleInputError(f"F_max must be a 1-D array, got shape {F.shape}")
+        n = F.shape[0]
+        if names is not None and len(names) != n:
+            raise MuscleInputError(f"{len(names)} names for {n} elements")
+        arrays: dict[str, np.ndarray] = {}
+        for field_name in ("F_max", "L_opt", "L_slack", "alpha_opt", "v_max", "tendon_strain"):
+            raw = np.asarray(getattr(self, field_name), dtype=float)
+            if raw.ndim == 0:
+                raw = np.full(n, float(raw))
+            if raw.shape != (n,):
+                raise MuscleInputError(
+                    f"{field_name} has shape {raw.shape}; expected ({n},) like F_max"
+                )
+            arr = raw.copy()
+            arr.flags.writeable = False
+            arrays[field_name] = arr
+        checks = (
+            ("F_max", lambda a: a > 0.0, "must be finite and > 0 [N]"),
+            ("L_opt", lambda a: a > 0.0, "must be finite and > 0 [m]"),
+            ("L_slack", lambda a: a >= 0.0, "must be finite and >= 0 [m]"),
+            (
+                "alpha_opt",
+                lambda a: (a >= 0.0) & (a < 0.5 * math.pi),
+                "must be finite and in [0, pi/2) [rad]",
+            ),
+            ("v_max", lambda a: a > 0.0, "must be finite and > 0 [L_opt/s]"),
+            ("tendon_strain", lambda a: a > 0.0, "must be finite and > 0"),
+        )
+        for field_name, ok, what in checks:
+            a = arrays[field_name]
+            good = np.isfinite(a) & ok(a)
+            if not good.all():
+                i = int(np.flatnonzero(~good)[0])
+                raise MuscleInputError(
+                    f"muscle parameter {field_name} of {_who(i, names)} {what}; got {a[i]!r}"
+                )
+        for k, v in arrays.items():
+            object.__setattr__(self, k, v)
+
+    @property
+    def n(self) -> int:
+        """Number of elements."""
+        return int(self.F_max.shape[0])
+
+    def __len__(self) -> int:
+        return self.n
+
+    @property
+    def fibre_width(self) -> np.ndarray:
+        """``h = L_opt sin(alpha_opt)`` [m], the constant fibre thickness."""
+        return self.L_opt * np.sin(self.alpha_opt)
+
+    @classmethod
+    def from_dicts(
+        cls, rows: Iterable[Mapping[str, Any]], names: Sequence[str] | None = None
+    ) -> MuscleParameters:
+        """Build from dicts with keys ``F_max, L_opt, L_slack, pennation`` [rad] and the
+        optional ``v_max`` [L_opt/s] (default 10), ``tendon_strain`` (default 0.049) and
+        ``name`` (used when ``names`` is not given). Other keys are ignored."""
+        rows = list(rows)
+        if names is None and rows and all("name" in r for r in rows):
+            names = [str(r["name"]) for r in rows]
+        cols: dict[str, list[float]] = {k: [] for k in ("F_max", "L_opt", "L_slack",
+                                                         "alpha_opt", "v_max",
+                                                         "tendon_strain")}
+        for i, r in enumerate(rows):
+            for key in ("F_max", "L_opt", "L_slack", "pennation"):
+                if key not in r:
+                    raise MuscleInputError(
+                        f"muscle parameters of {_who(i, names)} lack the key {key!r}"
+                    )
+            cols["F_max"].append(r["F_max"])
+            cols["L_opt"].append(r["L_opt"])
+            cols["L_slack"].append(r["L_slack"])
+            cols["alpha_opt"].append(r["pennation"])
+            vmax = r.get("v_max")
+            cols["v_max"].append(DEFAULT_V_MAX if vmax is None else vmax)
+            eT = r.get("tendon_strain")
+            cols["tendon_strain"].append(DEFAULT_TENDON_STRAIN if eT is None else eT)
+        try:
+            arrays = {k: np.array(v, dtype=float).reshape(-1) for k, v in cols.items()}
+        except (TypeError, ValueError) as exc:
+            raise MuscleInputError(f"muscle parameters are not numbers: {exc}") from None
+        return cls(names=None if names is None else tuple(names), **arrays)
+
+
+# ----------------------------------------------------------------------------- results
+
+
+@dataclass(frozen=True, eq=False)
+class FibreState:
+    """Fibre state of every element at one activation (arrays of shape ``(n,)``).
+
+    Attributes:
+        activation: the activation ``a`` used.
+        l_ce: normalised fibre length ``L_ce/L_opt``.
+        theta: pennation angle [rad].
+        l_ce_dot: normalised fibre speed ``L_ce_dot/(L_opt v_max)`` (eq. 27).
+        L_ce: fibre length [m].
+        L_ce_dot: fibre lengthening speed [m/s] (``L_mt_dot cos(theta)``).
+        L_t: tendon length [m] (``L_mt - L_ce cos(theta)``, eq. 18).
+        f_l, f_v, f_pe: active force-length, force-velocity and passive multipliers.
+        f_t: normalised tendon force (``F_t/F_max``).
+        residual: residual of eq. (17) at the returned state (0 for rigid/constant).
+        status: :class:`SolveStatus` codes (``int8``).
+    """
+
+    activation: np.ndarray
+    l_ce: np.ndarray
+    theta: np.ndarray
+    l_ce_dot: np.ndarray
+    L_ce: np.ndarray
+    L_ce_dot: np.ndarray
+    L_t: np.ndarray
+    f_l: np.ndarray
+    f_v: np.ndarray
+    f_pe: np.ndarray
+    f_t: np.ndarray
+    residual: np.ndarray
+    status: np.ndarray
+
+    @property
+    def outside_curve_domain(self) -> np.ndarray:
+        """True where ``l_ce`` is outside [0.2, 1.8] or ``|l_ce_dot| > 1``."""
+        return (self.l_ce < 0.2) | (self.l_ce > 1.8) | (np.abs(self.l_ce_dot) > 1.0)
+
+
+@dataclass(frozen=True, eq=False)
+class MuscleState:
+    """The affine tendon-force map of one frame: ``F_t = F_max (f0 + H a)``.
+
+    Attributes:
+        model: model name.
+        F_max: maximum isometric forces [N].
+        f0: normalised tendon force at ``a = 0`` (eq. 23), >= 0.
+        H: tendon force gradient ``f_t1 - f_t0`` (eq. 22), >= 0.
+        rest: fibre states at ``a = 0``.
+        active: fibre states at ``a = 1``.
+    """
+
+    model: str
+    F_max: np.ndarray
+    f0: np.ndarray
+    H: np.ndarray
+    rest: FibreState
+    active: FibreState
+
+    @property
+    def F0(self) -> np.ndarray:
+        """Tendon force at zero activation [N]: ``F_max f0``."""
+        return self.F_max * self.f0
+
+    @property
+    def F_gain(self) -> np.ndarray:
+        """Tendon force per unit activation [N]: ``F_max H``."""
+        return self.F_max * self.H
+
+    @property
+    def f1(self) -> np.ndarray:
+        """Normalised tendon force at ``a = 1``."""
+        return self.f0 + self.H
+
+    def tendon_force(self, activation: Any) -> np.ndarray:
+        """Linearised tendon force ``F_max (f0 + H a)`` [N] (eq. 21)."""
+        return self.F_max * (self.f0 + self.H * np.asarray(activation, dtype=float))
+
+
+@dataclass(frozen=True, eq=False)
+class MuscleForces:
+    """Forces at the solved activation (arrays ``(n,)``, newtons unless noted).
+
+    Attributes:
+        fibre: fibre state at that activation (eq. (17) solved exactly at ``a``).
+        F_t: tendon force ``F_max f_t``.
+        F_m: contractile-element (muscle) force ``F_max a f_l f_v`` (eq. 29), along the fibre.
+        F_pe: parallel elastic force ``F_max f_pe``, along the fibre.
+        L_ce_dot: fibre contraction (lengthening) speed [m/s].
+
+    Elements with status ``MTU_SHORT`` carry no force (``F_t = F_m = F_pe = 0``).
+    """
+
+    fibre: FibreState
+    F_t: np.ndarray
+    F_m: np.ndarray
+    F_pe: np.ndarray
+    L_ce_dot: np.ndarray
+
+
+# ---------------------------------------------------------------------------- kernels
+
+_ERRSTATE = dict(divide="ignore", invalid="ignore", over="ignore", under="ignore")
+
+
+class _Curves:
+    """Fast vectorised curves (the three Gaussian-like terms evaluated as one stack)."""
+
+    def __init__(self, curves: DeGrooteCurves) -> None:
+        b = np.array(curves.b, dtype=float)  # (3, 4)
+        # g = b1 exp(-(l - b2)^2 / (2 s^2)), s = b3 + b4 l, written as
+        # g = exp(log b1 - u^2), u = (l - b2) / (sqrt2 b3 + sqrt2 b4 l);
+        # dg/dl = -2 sqrt2 (b3 + b2 b4) g u / (sqrt2 s)^2
+        r2 = math.sqrt(2.0)
+        self._b = (np.log(b[:, 0]), b[:, 1].copy(), r2 * b[:, 2], r2 * b[:, 3])
+        self._k = -2.0 * r2 * (b[:, 2] + b[:, 1] * b[:, 3])
+        self._shaped: dict[int, tuple[np.ndarray, ...]] = {}
+        self.kpe = curves.kPE / curves.e0
+        self.inv_den = 1.0 / math.expm1(curves.kPE)
+        self.dpe = self.kpe * self.inv_den
+        self.d1, self.d2, self.d3, self.d4 = curves.d1, curves.d2, curves.d3, curves.d4
+        self.d12 = curves.d1 * curves.d2
+        self.c1, self.c2, self.c3 = curves.c1, curves.c2, curves.c3
+
+    def _consts(self, ndim: int) -> tuple[np.ndarray, ...]:
+        got = self._shaped.get(ndim)
+        if got is None:
+            shape = (3,) + (1,) * ndim
+            got = tuple(v.reshape(shape) for v in (*self._b, self._k))
+            self._shaped[ndim] = got
+        return got
+
+    def fl(self, l: np.ndarray, deriv: bool):
+        """``f_l`` (and ``d f_l / d l``)."""
+        logb1, b2, b3, b4, k = self._consts(l.ndim)
+        inv_s = 1.0 / (b3 + b4 * l)
+        u = (l - b2) * inv_s
+        g = np.exp(logb1 - u * u)
+        fl = g[0] + g[1] + g[2]
+        if not deriv:
+            return fl, None
+        d = (g * u) * (k * (inv_s * inv_s))
+        return fl, d[0] + d[1] + d[2]
+
+    def fv(self, v: np.ndarray, deriv: bool):
+        """``f_v`` (and ``d f_v / d v``), clamped at 0 (then the derivative is 0)."""
+        w = self.d2 * v + self.d3
+        if not deriv:
+            return np.maximum(self.d1 * np.arcsinh(w) + self.d4, 0.0), None
+        r = np.sqrt(w * w + 1.0)
+        fvr = self.d1 * np.copysign(np.log(np.abs(w) + r), w) + self.d4  # d1 asinh(w) + d4
+        return np.maximum(fvr, 0.0), (fvr > 0.0) * (self.d12 / r)
+
+    def fpe(self, l: np.ndarray) -> np.ndarray:
+        return np.maximum(np.exp(self.kpe * l - self.kpe) - 1.0, 0.0) * self.inv_den
+
+
+_ARRAYS = ("L_opt", "inv_Lopt", "L_sl", "inv_Lsl", "h", "h2", "inv_vabs", "kT", "lt0",
+           "x_pe0", "xtol", "xmin", "B", "Lsl_c2p", "Lsl_lt0", "is_h0")
+
+
+class _HillKernel:
+    """Per-element constants and the vectorised contraction equation, length form.
+
+    Unknown ``x = L_ce cos(theta)``. Instead of the force residual ``R(x)`` of eq. (17)
+    the solver uses the equivalent length residual
+
+        ``G(x) = L_t(x) - L_slack f_t^-1(F_fib(x) cos(theta))``  [m],
+
+    tendon length minus the tendon length that carries the fibre force (``f_t^-1(f) =
+    c2 + ln((f + c3)/c1)/kT``, the inverse of the unclamped curve). ``f_t`` is strictly
+    increasing above its zero-force length, so ``G`` has the sign of ``R`` wherever the
+    tendon is taut, the same roots, and ``G < 0`` where the tendon would be slack. The
+    stiff exponential tendon enters through a logarithm, so ``G`` is close to linear in
+    ``x`` (slope ~ -1) and Newton converges in a few steps, also for very stiff tendons.
+    """
+
+    def __init__(self, p: MuscleParameters, curves: DeGrooteCurves, reps: int = 1):
+        self.cv = _Curves(curves)
+        self.curves = curves
+        L_opt = np.tile(p.L_opt, reps)
+        L_sl = np.tile(p.L_slack, reps)
+        L_sl = np.maximum(L_sl, 1e-9 * L_opt)  # L_slack ~ 0: vanishing (rigid) tendon
+        alpha = np.tile(p.alpha_opt, reps)
+        self.L_opt = L_opt
+        self.inv_Lopt = 1.0 / L_opt
+        self.L_sl = L_sl
+        self.inv_Lsl = 1.0 / L_sl
+        self.h = L_opt * np.sin(alpha)
+        self.h2 = self.h * self.h
+        self.is_h0 = self.h == 0.0
+        self.inv_vabs = 1.0 / (L_opt * np.tile(p.v_max, reps))
+        self.kT = curves.tendon_stiffness(np.tile(p.tendon_strain, reps))
+        self.lt0 = curves.tendon_zero_force_length(self.kT)
+        self.x_pe0 = L_opt * np.cos(alpha)
+        # x tolerance: 1e-11 of the fibre length or of the tendon stretch at F_max,
+        # whichever is smaller (force error ~1e-11 F_max), above round-off
+        eT = np.tile(p.tendon_strain, reps)
+        self.xtol = np.maximum(1e-11 * np.minimum(L_opt, L_sl * eT), 2e-15 * (L_opt + L_sl))
+        self.xmin = 1e-12 * L_opt
+        # L_slack f_t^-1(f) = Lsl_c2p + B log(f + c3)
+        self.B = L_sl / self.kT
+        self.Lsl_c2p = L_sl * (curves.c2 - math.log(curves.c1) / self.kT)
+        self.Lsl_lt0 = L_sl * self.lt0
+        self.pennated = bool(np.any(self.h > 0.0))
+
+    def take(self, idx: np.ndarray) -> _HillKernel:
+        sub = object.__new__(_HillKernel)
+        sub.cv, sub.curves = self.cv, self.curves
+        for name in _ARRAYS:
+            setattr(sub, name, getattr(self, name)[idx])
+        sub.pennated = self.pennated
+        return sub
+
+    def prep(self, a: np.ndarray, L_mt: np.ndarray, L_dot: np.ndarray) -> tuple:
+        """Per-call inputs ``(a, A, vs, a f_v, f_v(vs))`` (``a f_v`` is constant in ``x``
+        without pennation, else None; ``f_v(vs)`` is the value at ``cos(theta) = 1``)."""
+        vs = L_dot * self.inv_vabs
+        fv_vs = self.cv.fv(vs, deriv=False)[0]
+        afv = None if self.pennated else a * fv_vs
+        return a, L_mt - self.Lsl_c2p, vs, afv, fv_vs
+
+    def G(self, x: np.ndarray, P: tuple, deriv: bool = True):
+        """``(G, dG/dx, F_fib cos(theta))``; ``x`` may have leading axes (scan)."""
+        a, A, vs, afv, _ = P
+        cv = self.cv
+        x = np.maximum(x, self.xmin)
+        if self.pennated:
+            L_ce = np.sqrt(x * x + self.h2)
+            inv_L = 1.0 / L_ce
+            cos = x * inv_L
+            l = L_ce * self.inv_Lopt
+        else:
+            l = x * self.inv_Lopt
+        ep = np.exp(cv.kpe * l - cv.kpe)  # overflow -> inf -> G = -inf, dG NaN -> bisection
+        fpe = np.maximum(ep - 1.0, 0.0) * cv.inv_den
+        fl, dfl = cv.fl(l, deriv)
+        if self.pennated:
+            fv, dfv = cv.fv(vs * cos, deriv)
+            afl = a * fl
+            F = fpe + afl * fv
+            Fc = F * cos
+        else:
+            Fc = fpe + afv * fl
+        q = Fc + cv.c3
+        G = A - x - self.B * np.log(q)
+        if not deriv:
+            return G, None, Fc
+        dfpe = (ep > 1.0) * (cv.dpe * ep)
+        if self.pennated:
+            dcos = self.h2 * (inv_L * inv_L * inv_L)
+            dF = (dfpe + a * dfl * fv) * (cos * self.inv_Lopt) + afl * dfv * vs * dcos
+            dFc = dF * cos + F * dcos
+        else:
+            dFc = (dfpe + afv * dfl) * self.inv_Lopt
+        dG = -1.0 - self.B * dFc / q
+        return G, dG, Fc
+
+    def G0(self, x: np.ndarray, A: np.ndarray, deriv: bool = True):
+        """``G`` at zero activation (passive fibre only), cheaper than :meth:`G`."""
+        cv = self.cv
+        if self.pennated:
+            x = np.maximum(x, self.xmin)
+            L_ce = np.sqrt(x * x + self.h2)
+            inv_L = 1.0 / L_ce
+            cos = x * inv_L
+            l = L_ce * self.inv_Lopt
+        else:
+            l = x * self.inv_Lopt
+        ep = np.exp(cv.kpe * l - cv.kpe)
+        fpe = np.maximum(ep - 1.0, 0.0) * cv.inv_den
+        Fc = fpe * cos if self.pennated else fpe
+        q = Fc + cv.c3
+        G = A - x - self.B * np.log(q)
+        if not deriv:
+            return G, None, Fc
+        dfpe = (ep > 1.0) * (cv.dpe * ep)
+        if self.pennated:
+            dFc = dfpe * (cos * cos * self.inv_Lopt) + fpe * (self.h2 * (inv_L * inv_L * inv_L))
+        else:
+            dFc = dfpe * self.inv_Lopt
+        return G, -1.0 - self.B * dFc / q, Fc
+
+    def state(self, x, a, L_mt, L_dot, status) -> FibreState:
+        """Fibre state at projected fibre length ``x`` (``residual`` = eq. (17))."""
+        cv = self.cv
+        if self.pennated:
+            L_ce = np.sqrt(x * x + self.h2)
+            cos = np.divide(x, L_ce, out=np.ones_like(L_ce), where=L_ce > 0.0)
+            theta = np.arctan2(self.h, x)
+        else:
+            L_ce, cos, theta = x, 1.0, np.zeros_like(x)
+        l = L_ce * self.inv_Lopt
+        L_ce_dot = L_dot * cos
+        v = L_ce_dot * self.inv_vabs
+        L_t = L_mt - x
+        L_ce = L_ce.copy() if L_ce is x else L_ce
+        fl, _ = cv.fl(l, False)
+        fv, _ = cv.fv(v, False)
+        fpe = cv.fpe(l)
+        ft = np.maximum(
+            cv.c1 * np.exp(np.minimum(self.kT * (L_t * self.inv_Lsl - cv.c2), 700.0)) - cv.c3,
+            0.0)
+        a = np.broadcast_to(np.asarray(a, dtype=float), x.shape).copy()
+        residual = ft - (fpe + a * fl * fv) * cos
+        return FibreState(
+            activation=a, l_ce=l, theta=theta, l_ce_dot=v, L_ce=L_ce, L_ce_dot=L_ce_dot,
+            L_t=L_t, f_l=fl, f_v=fv, f_pe=fpe, f_t=ft, residual=residual, status=status,
+        )
+
+
+def _newton_bisect(make_fun, x, lo, hi, xtol, max_iter, bisect_every=8, compact_at=3,
+                   free_steps=2):
+    """Vectorised safeguarded Newton on brackets ``[lo, hi]`` with ``G(lo) > 0 >= G(hi)``.
+
+    ``make_fun(idx)`` returns ``fun(x) -> (G, dG, ...)`` for the elements ``idx`` (all for
+    None). The first ``free_steps`` iterations are plain Newton steps clipped to the
+    initial bracket (NaN -> ``lo``); then a Newton step that leaves the current bracket
+    (or is NaN) is replaced by bisection, and every ``bisect_every``-th iteration
+    unconverged elements bisect anyway, so every bracket at least halves every
+    ``bisect_every`` iterations. An element has converged when its last step ``s`` is
+    ``<= xtol``, or when two successive Newton steps show quadratic convergence with
+    predicted next error ``s (s/s_prev)^2 <= xtol`` (the step just taken is kept, so the
+    error left is about that prediction). From iteration ``compact_at`` on, once at most a
+    quarter of the elements are left, only those are iterated. Elements with
+    ``lo == hi`` stay fixed. Returns ``(x, converged, iterations)``.
+    """
+    fun = make_fun(None)
+    s_prev = np.zeros(x.shape)  # 0 after a bisection/clipped step: no quadratic test
+    free_steps = max(0, min(free_steps, max_iter - 1))
+    for _ in range(free_steps):
+        G, dG, _ = fun(x)
+        xn = x - G / dG
+        x_new = np.fmin(np.fmax(xn, lo), hi)
+        s_prev = np.abs(x_new - x) * (x_new == xn)
+        x = x_new
+    conv = np.zeros(x.shape, dtype=bool)
+    lo, hi = lo.copy(), hi.copy()
+    full = None
+    it = free_steps
+    for it in range(free_steps + 1, max_iter + 1):  # noqa: B007 - count is returned
+        G, dG, _ = fun(x)
+        pos = G > 0.0
+        np.copyto(lo, x, where=pos)
+        np.copyto(hi, x, where=~pos)
+        xn = x - G / dG
+        newton = (xn >= lo) & (xn <= hi)  # False for NaN
+        if it % bisect_every == 0:
+            newton &= conv
+        x_new = lo + hi
+        x_new *= 0.5
+        np.copyto(x_new, xn, where=newton)
+        s = x_new - x
+        np.abs(s, out=s)
+        # s (s/s_prev)^2 <= xtol  <=>  s^3 <= xtol s_prev^2 (never after a bisection step)
+        conv = s * s * s <= xtol * (s_prev * s_prev)
+        conv &= newton
+        conv |= s <= xtol
+        s_prev = s * newton
+        x = x_new
+        if conv.all():
+            break
+        if full is None and it >= compact_at:
+            left = np.flatnonzero(~conv)
+            if 4 * left.size <= x.size and x.size >= 64:
+                full = (left, x, conv)
+                x, lo, hi, s_prev, xtol = x[left], lo[left], hi[left], s_prev[left], xtol[left]
+                conv = conv[left]
+                fun = make_fun(left)
+    if full is not None:
+        left, x_all, conv_all = full
+        x_all[left] = x
+        conv_all[left] = conv
+        return x_all, conv_all, it
+    return x, conv, it
+
+
+@functools.lru_cache(maxsize=8)
+def _descending_table(curves: DeGrooteCurves) -> tuple:
+    """Bounds for the uniqueness test and the scan range of the ``a > 0`` root.
+
+    Returns ``(s, D, slope, l_peak, l_cut, M, M_table)`` with, for ``s = a f_v`` on
+    ``[0, 10]``:
+    ``D(s) >= max_l (-s f_l'(l) - f_pe'(l))`` (2 % + 1e-3 margin for the grid; ``D`` is
+    convex in ``s``, a maximum of affine functions, so linear interpolation over-estimates
+    it); ``slope >= max(-f_l')`` (``D(s) <= s slope`` beyond the table); ``l_peak`` with
+    ``f_l' >= 0`` on ``[0, l_peak]`` (ascending limb); ``l_cut(s)`` above which
+    ``-s f_l' - f_pe' <= 0`` (+ 0.01 margin; non-decreasing in ``s``, so linear
+    interpolation between the grid values, which are taken at the upper ``s``, is safe);
+    ``M`` for the sharper uniqueness test (see the code), to be used piecewise constant:
+    ``M[i]`` bounds the interval ``[s[i], s[i+1]]``; ``M_table`` its range-minimum table.
+    """
+    cv = _Curves(curves)
+    l = np.linspace(0.0, 4.0, 40001)
+    _, dfl = cv.fl(l, True)
+    neg = np.flatnonzero(dfl < 0.0)
+    l_peak = float(l[max(neg[0] - 1, 0)]) if neg.size else float(l[-1])
+    ep = np.exp(cv.kpe * l - cv.kpe)
+    dfpe = np.where(l > 1.0, cv.dpe * ep, 0.0)
+    s = np.linspace(0.0, 10.0, 401)
+    slope_s = -s[:, None] * dfl[None, :] - dfpe[None, :]
+    D = np.maximum(np.max(slope_s, axis=1), 0.0) * 1.02 + 1e-3
+    slope = float(np.max(-dfl)) * 1.02 + 1e-3
+    pos = slope_s > 0.0
+    last = l.size - 1 - np.argmax(pos[:, ::-1], axis=1)
+    l_cut = np.where(pos.any(axis=1), l[last], l_peak)
+    l_cut = np.maximum.accumulate(np.append(l_cut[1:], l_cut[-1])) + 0.01  # value at s+ds
+    # Without pennation (cos = 1, a f_v = s constant in x) G is strictly decreasing iff
+    # (L_slack/L_opt)/kT < min_l (s f_l + f_pe + c3)/(-s f_l' - f_pe') =: M(s). For fixed l
+    # the ratio is a Moebius function of s, monotone between poles, so the minimum of M
+    # at the two ends of a grid interval bounds M inside it (2 % margin for the l grid).
+    fl, _ = cv.fl(l, False)
+    fpe = np.maximum(ep - 1.0, 0.0) * cv.inv_den
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ratio = (s[:, None] * fl[None, :] + fpe[None, :] + cv.c3) / slope_s
+    M = np.min(np.where(pos, ratio, np.inf), axis=1)
+    M_lo = np.minimum(M, np.append(M[1:], M[-1])) * 0.98
+    # sparse table for range minima of M_lo (level k: minimum over 2^k entries)
+    levels = [M_lo]
+    while 2 ** len(levels) <= M_lo.size:
+        prev, w = levels[-1], 2 ** (len(levels) - 1)
+        levels.append(np.append(np.minimum(prev[:-w], prev[w:]), np.full(w, np.inf)))
+    return s, D, slope, l_peak, l_cut, M_lo, np.array(levels)
+
+
+def _range_min(table: np.ndarray, i: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """Minimum of ``table[0, i..j]`` (inclusive, ``i <= j``) from a sparse table."""
+    k = np.frexp((j - i + 1).astype(float))[1] - 1  # floor(log2(length))
+    return np.minimum(table[k, i], table[k, j - (1 << k) + 1])
+
+
+# ------------------------------------------------------------------------------ models
+
+
+class MuscleModel:
+    """Base class. Build with parameters; call :meth:`linearize` once per frame.
+
+    Args:
+        params: :class:`MuscleParameters` of the ``n`` elements.
+        curves: :class:`DeGrooteCurves` (default :data:`OPENSIM_CURVES`).
+    """
+
+    name: ClassVar[str] = ""
+
+    def __init__(self, params: MuscleParameters, curves: DeGrooteCurves = OPENSIM_CURVES):
+        if not isinstance(params, MuscleParameters):
+            raise TypeError("params must be a MuscleParameters")
+        if not isinstance(curves, DeGrooteCurves):
+            raise TypeError("curves must be a DeGrooteCurves")
+        self.params = params
+        self.curves = curves
+
+    @property
+    def n(self) -> int:
+        return self.params.n
+
+    def _check_frame(self, L_mt: Any, L_mt_dot: Any) -> tuple[np.ndarray, np.ndarray]:
+        n = self.params.n
+        out = []
+        for label, arr in (("L_mt", L_mt), ("L_mt_dot", L_mt_dot)):
+            a = np.array(arr, dtype=float)  # a copy: results never alias the caller's arrays
+            if a.shape != (n,):
+                raise MuscleInputError(f"{label} has shape {a.shape}; expected ({n},)")
+            ok = np.isfinite(a)
+            if label == "L_mt":
+                ok &= a > 0.0
+            if not ok.all():
+                i = int(np.flatnonzero(~ok)[0])
+                what = "is not finite" if not np.isfinite(a[i]) else "is not > 0"
+                raise MuscleInputError(
+                    f"{label} of {_who(i, self.params.names)} {what}: {a[i]!r}"
+                )
+            out.append(a)
+        return out[0], out[1]
+
+    def _check_activation(self, activation: Any) -> np.ndarray:
+        n = self.params.n
+        a = np.asarray(activation, dtype=float)
+        if a.ndim == 0:
+            a = np.full(n, float(a))
+        if a.shape != (n,):
+            raise MuscleInputError(f"activation has shape {a.shape}; expected () or ({n},)")
+        ok = np.isfinite(a) & (a >= -1e-9)
+        if not ok.all():
+            i = int(np.flatnonzero(~ok)[0])
+            raise MuscleInputError(
+                f"activation of {_who(i, self.params.names)} must be finite and >= 0 "
+                f"(tolerance 1e-9): {a[i]!r}"
+            )
+        return np.maximum(a, 0.0)
+
+    def linearize(self, L_mt: Any, L_mt_dot: Any) -> MuscleState:
+        """``f0``, ``H`` and fibre states at ``a = 0`` and ``a = 1`` for one frame.
+
+        Args:
+            L_mt: musculotendon lengths [m], shape ``(n,)``, finite and > 0.
+            L_mt_dot: lengthening speeds [m/s], shape ``(n,)``, finite.
+        """
+        raise NotImplementedError
+
+    def evaluate(self, L_mt: Any, L_mt_dot: Any, activation: Any) -> MuscleForces:
+        """Fibre state and forces at the given activation (scalar or ``(n,)``, >= 0)."""
+        raise NotImplementedError
+
+
+def _ro(a: np.ndarray) -> np.ndarray:
+    a.flags.writeable = False
+    return a
+
+
+class ConstantForce(MuscleModel):
+    """Constant-force muscle (seed 3.5): ``f0 = 0``, ``H = 1``, ``F_m = F_max a`` (eq. 31).
+
+    Fibre lengths are bookkeeping only (rigid tendon at ``L_slack``, no pennation):
+    ``L_ce = L_mt - L_slack``, ``L_ce_dot = L_mt_dot``; they do not enter any force.
+    """
+
+    name = "constant"
+
+    def __init__(self, params: MuscleParameters, curves: DeGrooteCurves = OPENSIM_CURVES):
+        super().__init__(params, curves)
+        n = params.n
+        self._zeros = _ro(np.zeros(n))
+        self._ones = _ro(np.ones(n))
+        self._status = _ro(np.zeros(n, dtype=np.int8))
+        self._inv_vabs = 1.0 / (params.L_opt * params.v_max)
+
+    def _state(self, L_mt, L_mt_dot, a: np.ndarray) -> FibreState:
+        p = self.params
+        L_ce = L_mt - p.L_slack
+        return FibreState(
+            activation=a, l_ce=L_ce / p.L_opt, theta=self._zeros,
+            l_ce_dot=L_mt_dot * self._inv_vabs, L_ce=L_ce, L_ce_dot=L_mt_dot, L_t=p.L_slack,
+            f_l=self._ones, f_v=self._ones, f_pe=self._zeros, f_t=a, residual=self._zeros,
+            status=self._status,
+        )
+
+    def linearize(self, L_mt: Any, L_mt_dot: Any) -> MuscleState:
+        L_mt, L_mt_dot = self._check_frame(L_mt, L_mt_dot)
+        return MuscleState(
+            model=self.name, F_max=self.params.F_max, f0=self._zeros, H=self._ones,
+            rest=self._state(L_mt, L_mt_dot, self._zeros),
+            active=self._state(L_mt, L_mt_dot, self._ones),
+        )
+
+    def evaluate(self, L_mt: Any, L_mt_dot: Any, activation: Any) -> MuscleForces:
+        L_mt, L_mt_dot = self._check_frame(L_mt, L_mt_dot)
+        a = self._check_activation(activation)
+        st = self._state(L_mt, L_mt_dot, a)
+        F = self.params.F_max * a
+        return MuscleForces(fibre=st, F_t=F, F_m=F.copy(), F_pe=self._zeros,
+                            L_ce_dot=st.L_ce_dot)
+
+
+class RigidTendonHill(MuscleModel):
+    """Rigid tendon (``L_t = L_slack``): ``f0 = f_pe cos(theta)``, ``H = f_l f_v cos(theta)``.
+
+    ``L_ce cos(theta) = L_mt - L_slack``, ``L_ce_dot = L_mt_dot cos(theta)``. If
+    ``L_mt <= L_slack`` the fibre cannot fit: ``x = 0``, ``f0 = H = 0``, status ``MTU_SHORT``.
+    """
+
+    name = "rigid"
+
+    def __init__(self, params: MuscleParameters, curves: DeGrooteCurves = OPENSIM_CURVES):
+        super().__init__(params, curves)
+        self._cv = _Curves(curves)
+        self._h = params.L_opt * np.sin(params.alpha_opt)
+        self._h2 = self._h * self._h
+        self._inv_Lopt = 1.0 / params.L_opt
+        self._inv_vabs = 1.0 / (params.L_opt * params.v_max)
+        self._zeros = _ro(np.zeros(params.n))
+
+    def _geometry(self, L_mt, L_mt_dot):
+        cv = self._cv
+        x = L_mt - self.params.L_slack
+        short = x <= 0.0
+        x = np.maximum(x, 0.0)
+        L_ce = np.sqrt(x * x + self._h2)
+        cos = np.divide(x, L_ce, out=np.ones_like(L_ce), where=L_ce > 0.0)
+        cos = np.where(short, 0.0, cos)  # no force when the MTU is shorter than L_slack
+        l = L_ce * self._inv_Lopt
+        L_ce_dot = L_mt_dot * cos
+        v = L_ce_dot * self._inv_vabs
+        fl, _ = cv.fl(l, False)
+        fv, _ = cv.fv(v, False)
+        fpe = cv.fpe(l)
+        f0 = fpe * cos
+        H = fl * fv * cos
+        status = (short * np.int8(SolveStatus.MTU_SHORT)).astype(np.int8)
+        geo = dict(l_ce=l, theta=np.arctan2(self._h, x), l_ce_dot=v, L_ce=L_ce,
+                   L_ce_dot=L_ce_dot, L_t=L_mt - x, f_l=fl, f_v=fv, f_pe=fpe, status=status)
+        return geo, f0, H
+
+    def _fibre(self, geo, a, f_t) -> FibreState:
+        return FibreState(activation=a, f_t=f_t, residual=self._zeros, **geo)
+
+    def linearize(self, L_mt: Any, L_mt_dot: Any) -> MuscleState:
+        L_mt, L_mt_dot = self._check_frame(L_mt, L_mt_dot)
+        with np.errstate(**_ERRSTATE):
+            geo, f0, H = self._geometry(L_mt, L_mt_dot)
+        n = self.n
+        return MuscleState(model=self.name, F_max=self.params.F_max, f0=f0, H=H,
+                           rest=self._fibre(geo, np.zeros(n), f0),
+                           active=self._fibre(geo, np.ones(n), f0 + H))
+
+    def evaluate(self, L_mt: Any, L_mt_dot: Any, activation: Any) -> MuscleForces:
+        L_mt, L_mt_dot = self._check_frame(L_mt, L_mt_dot)
+        a = self._check_activation(activation)
+        with np.errstate(**_ERRSTATE):
+            geo, f0, H = self._geometry(L_mt, L_mt_dot)
+        st = self._fibre(geo, a, f0 + H * a)
+        Fm = self.params.F_max
+        live = geo["status"] != SolveStatus.MTU_SHORT
+        return MuscleForces(fibre=st, F_t=Fm * st.f_t, F_m=Fm * (live * a * st.f_l * st.f_v),
+                            F_pe=Fm * (live * st.f_pe), L_ce_dot=st.L_ce_dot)
+
+
+class Hill(MuscleModel):
+    """Hill model with elastic tendon (seed 3.4); the solver is described in the module doc.
+
+    Args:
+        params, curves: as :class:`MuscleModel`.
+        n_scan: scan cells used to locate the largest root at ``a > 0`` for elements whose
+            root is not proven unique (>= 1; 1 = no scan, plain bracket ``[0, x0]``).
+        max_iter: maximum Newton/bisection iterations (status ``NOT_CONVERGED`` after).
+
+    Attributes:
+        last_iterations: iterations of the last solve (max over the ``a = 0`` and ``a``
+            solves).
+        last_scanned: number of elements that needed the scan in the last solve.
+    """
+
+    name = "hill"
+
+    def __init__(self, params: MuscleParameters, curves: DeGrooteCurves = OPENSIM_CURVES,
+                 *, n_scan: int = 24, max_iter: int = 60):
+        super().__init__(params, curves)
+        if int(n_scan) < 1 or int(max_iter) < 1:
+            raise MuscleInputError("n_scan and max_iter must be >= 1")
+        self.n_scan = int(n_scan)
+        self.max_iter = int(max_iter)
+        self._k1 = _HillKernel(params, curves, 1)
+        self._k2 = _HillKernel(params, curves, 2)
+        self._grid = (np.arange(self.n_scan + 1, dtype=float) / self.n_scan)[:, None]
+        (self._s_grid, self._D_grid, self._slope, l_peak,
+         self._l_cut, self._M, self._M_table) = _descending_table(curves)
+        self._fl0 = float(curves.active_force_length(0.0))
+        self._fv_zero = float(curves.force_velocity(0.0))
+        k = self._k1
+        # x at the end of the ascending limb (f_l' >= 0 for smaller fibre lengths)
+        self._x_peak = np.sqrt(np.maximum((l_peak * k.L_opt) ** 2 - k.h2, 0.0))
+        self._l_peak = l_peak
+        # bound on d(cos)/dx cos = h^2 x / L_ce^4 <= 9 / (16 sqrt(3) h); f_l <= 1.0011
+        with np.errstate(divide="ignore", over="ignore"):
+            self._vel_bound = np.minimum(np.where(
+                k.h > 0.0, 1.0011 * abs(k.cv.d12) * 9.0 / (16.0 * math.sqrt(3.0)) / k.h, 0.0),
+                1e300)
+        self.last_iterations = 0
+        self.last_scanned = 0
+
+    def _solve(self, make_fun, k: _HillKernel, x_init, lo, up):
+        x, conv, it = _newton_bisect(make_fun, x_init, lo, up, k.xtol, self.max_iter)
+        self.last_iterations = max(self.last_iterations, it)
+        return x, conv
+
+    def _rest(self, L_mt):
+        """``a = 0``: unique root in ``(L_opt cos(alpha_opt), x_s)`` unless slack."""
+        k = self._k1
+        x_s = L_mt - k.Lsl_lt0
+        xs = np.maximum(x_s, 0.0)
+        slack0 = x_s <= k.x_pe0
+        A = L_mt - k.Lsl_c2p
+
+        def make(idx):
+            if idx is None:
+                return lambda x: k.G0(x, A)
+            ks, As = k.take(idx), A[idx]
+            return lambda x: ks.G0(x, As)
+
+        x0, conv0 = self._solve(make, k, xs, np.where(slack0, xs, k.x_pe0), xs)
+        return x_s, slack0, x0, conv0
+
+    def _bracket(self, a, P, x0, x_s):
+        """Brackets for the largest root of ``G_a`` in ``[0, x0]`` (see module doc)."""
+        k = self._k1
+        cv = k.cv
+        vs = P[2]
+        lo = np.zeros_like(x0)
+        up = x0.copy()
+        x_init = x0.copy()
+        # G(0) <= 0 is possible only without pennation (cos(0) = 1): no root, fibre at x = 0
+        fv_vs = P[4]
+        G0 = x_s - k.B * np.log1p((a * self._fl0 / cv.c3) * fv_vs)
+        at_min = k.is_h0 & (x_s > 0.0) & (G0 <= 0.0)
+        # uniqueness: G strictly decreasing on [0, x0] (see _descending_table)
+        thresh = 0.98 * cv.c3
+        if k.pennated:
+            l_x0 = np.sqrt(x0 * x0 + k.h2) * k.inv_Lopt
+            vel = a * self._vel_bound * np.maximum(-vs, 0.0)
+            sa = a * np.where(vs > 0.0, fv_vs, self._fv_zero)  # max f_v over cos in [0, 1]
+            D = np.where(sa <= self._s_grid[-1], np.interp(sa, self._s_grid, self._D_grid),
+                         sa * self._slope)
+            desc = l_x0 > self._l_peak
+            unique = k.B * (vel + desc * D * k.inv_Lopt) < thresh
+            # sharper: with s = a f_v over its range S (v = vs cos, cos in [0, 1]) and
+            # q >= (s f_l + f_pe + c3) cos^2, the fibre part of B (-dFc)/q is at most
+            # (B/L_opt)/min_S M(s); the velocity part at most B vel / c3
+            s_min = a * np.where(vs < 0.0, fv_vs, self._fv_zero)
+            top = self._s_grid.size - 2
+            i_lo = np.minimum(np.searchsorted(self._s_grid, s_min, side="right") - 1, top)
+            i_hi = np.minimum(np.searchsorted(self._s_grid, sa, side="right") - 1, top)
+            M_S = np.where(sa <= self._s_grid[-1],
+                           _range_min(self._M_table, i_lo, np.maximum(i_hi, i_lo)), 0.0)
+            with np.errstate(divide="ignore"):
+                fibre_part = np.where(desc, k.B * k.inv_Lopt / M_S, 0.0)
+            unique |= fibre_part + k.B * vel / cv.c3 < 0.98
+        else:
+            l_x0 = x0 * k.inv_Lopt
+            desc = l_x0 > self._l_peak
+            vel = sa = None
+            unique = ~desc
+        # sharper test without pennation: s = a f_v(vs) exactly (cos = 1)
+        s0 = a * fv_vs
+        i = np.minimum(np.searchsorted(self._s_grid, s0, side="right") - 1,
+                       self._s_grid.size - 2)
+        M = np.where(s0 <= self._s_grid[-1], self._M[i], 0.0)
+        unique |= k.is_h0 & (k.B * k.inv_Lopt < M)
+        scan = ~unique & (x0 > 0.0) & ~at_min
+        self.last_scanned = m = int(np.count_nonzero(scan))
+        if self.n_scan > 1 and m:
+            idx = np.flatnonzero(scan)
+            ks = k.take(idx)
+            Ps = tuple(None if v is None else v[idx] for v in P)
+            x0s = x0[idx]
+            # Where the velocity term is harmless G can only increase for fibre lengths
+            # in (l_peak, l_cut(a f_v)): scan that range; G is decreasing outside it.
+            if vel is None:  # no pennation: f_v constant in x, s exact
+                velok = np.ones(m, dtype=bool)
+                sas = s0[idx]
+            else:
+                velok = k.B[idx] * vel[idx] < thresh
+                sas = sa[idx]
+            x_a = np.where(velok, np.minimum(self._x_peak[idx], x0s), 0.0)
+            l_c = np.where(sas <= self._s_grid[-1],
+                           np.interp(sas, self._s_grid, self._l_cut), np.inf)
+            x_c = np.sqrt(np.maximum((l_c * ks.L_opt) ** 2 - ks.h2, 0.0))
+            x_b = np.where(velok, np.clip(x_c, x_a, x0s), x0s)
+            N = self.n_scan
+            xg = np.vstack([x_a + (x_b - x_a) * self._grid, x0s[None, :]])  # (N+2, m)
+            Gg, _, _ = ks.G(xg, Ps, deriv=False)
+            pos = Gg[:N + 1] > 0.0  # G(x0) <= 0 analytically: never a left end
+            found = pos.any(axis=0)
+            last = np.where(found, N - np.argmax(pos[::-1], axis=0), -1)
+            cols = np.arange(m)
+            # A positive excursion of G narrower than a cell would be missed: at the
+            # rightmost grid local maximum right of the last sign change (G <= 0 there),
+            # evaluate G at the vertex of the parabola through the three grid points.
+            j = np.arange(1, N + 1)[:, None]
+            locmax = (Gg[1:N + 1] >= Gg[:N]) & (Gg[1:N + 1] >= Gg[2:N + 2]) & (j > last)
+            has = locmax.any(axis=0)
+            if has.any():
+                jr = N - np.argmax(locmax[::-1], axis=0)  # rightmost local max, in 1..N
+                g0, g1, g2 = Gg[jr - 1, cols], Gg[jr, cols], Gg[jr + 1, cols]
+                xm, x1, xp = xg[jr - 1, cols], xg[jr, cols], xg[jr + 1, cols]
+                curv = g0 - 2.0 * g1 + g2  # <= 0 at a local maximum (uniform grid)
+                t = np.where(curv < 0.0, 0.5 * (g0 - g2) / curv, 0.0)  # vertex offset
+                xv = np.where(t < 0.0, x1 + t * (x1 - xm), x1 + t * (xp - x1))
+                Gv, _, _ = ks.G(xv, Ps, deriv=False)
+                better = has & (Gv > 0.0)
+                last = np.where(better, jr, last)
+                found = found | better
+                lo_v = np.where(better, xv, xg[np.maximum(last, 0), cols])
+                G_lo = np.where(better, Gv, Gg[np.maximum(last, 0), cols])
+            else:
+                lo_v = xg[np.maximum(last, 0), cols]
+                G_lo = Gg[np.maximum(last, 0), cols]
+            nxt = np.minimum(last + 1, N + 1)
+            lo_s = np.where(found, lo_v, 0.0)
+            up_s = np.where(found, xg[nxt, cols], x_a)
+            xi_s = np.where(found, _false_position(lo_s, up_s, G_lo, Gg[nxt, cols]), x_a)
+            lo[idx] = lo_s
+            up[idx] = up_s
+            x_init[idx] = xi_s
+        fixed = at_min | (x_s <= 0.0)
+        lo = np.where(fixed, 0.0, lo)
+        up = np.where(fixed, 0.0, up)
+        x_init = np.where(fixed, 0.0, x_init)
+        return lo, up, x_init, at_min
+
+    def _active(self, a, L_mt, L_mt_dot, x_s, x0):
+        k = self._k1
+        P = k.prep(a, L_mt, L_mt_dot)
+        lo, up, xi, at_min = self._bracket(a, P, x0, x_s)
+
+        def make(idx):
+            if idx is None:
+                return lambda x: k.G(x, P)
+            ks, Ps = k.take(idx), tuple(None if v is None else v[idx] for v in P)
+            return lambda x: ks.G(x, Ps)
+
+        x, conv = self._solve(make, k, xi, lo, up)
+        return np.minimum(x, x0), conv, at_min
+
+    @staticmethod
+    def _status(short, slack, at_min, conv):
+        S = SolveStatus
+        st = np.full(conv.shape, S.NOT_CONVERGED, dtype=np.int8)
+        st[conv] = S.CONVERGED
+        st[at_min] = S.FIBRE_AT_MIN_LENGTH
+        st[slack] = S.TENDON_SLACK
+        st[short] = S.MTU_SHORT
+        return st
+
+    def linearize(self, L_mt: Any, L_mt_dot: Any) -> MuscleState:
+        L_mt, L_mt_dot = self._check_frame(L_mt, L_mt_dot)
+        n = self.n
+        self.last_iterations = 0
+        with np.errstate(**_ERRSTATE):
+            x_s, slack0, x0, conv0 = self._rest(L_mt)
+            ones = np.ones(n)
+            x1, conv1, at_min1 = self._active(ones, L_mt, L_mt_dot, x_s, x0)
+            st = self._k2.state(np.concatenate([x0, x1]), np.concatenate([np.zeros(n), ones]),
+                                np.concatenate([L_mt, L_mt]),
+                                np.concatenate([L_mt_dot, L_mt_dot]), None)
+            short = x_s <= 0.0
+            status = np.concatenate([
+                self._status(short, slack0, np.zeros(n, dtype=bool), conv0),
+                self._status(short, (st.f_t[n:] <= 0.0) & ~at_min1, at_min1, conv1),
+            ])
+        rest, active = (FibreState(**{f: getattr(st, f)[sl] for f in _FIBRE_FIELDS},
+                                   status=status[sl])
+                        for sl in (slice(0, n), slice(n, 2 * n)))
+        f0 = rest.f_t
+        H = np.maximum(active.f_t - f0, 0.0)
+        return MuscleState(model=self.name, F_max=self.params.F_max, f0=f0, H=H,
+                           rest=rest, active=active)
+
+    def evaluate(self, L_mt: Any, L_mt_dot: Any, activation: Any) -> MuscleForces:
+        L_mt, L_mt_dot = self._check_frame(L_mt, L_mt_dot)
+        a = self._check_activation(activation)
+        k = self._k1
+        self.last_iterations = 0
+        with np.errstate(**_ERRSTATE):
+            x_s, slack0, x0, conv0 = self._rest(L_mt)
+            x, conv, at_min = self._active(a, L_mt, L_mt_dot, x_s, x0)
+            fib = k.state(x, a, L_mt, L_mt_dot, None)
+            status = self._status(x_s <= 0.0, (fib.f_t <= 0.0) & ~at_min, at_min, conv)
+        fib = FibreState(**{f: getattr(fib, f) for f in _FIBRE_FIELDS}, status=status)
+        Fm = self.params.F_max * (status != SolveStatus.MTU_SHORT)  # no force at all then
+        return MuscleForces(fibre=fib, F_t=Fm * fib.f_t, F_m=Fm * a * fib.f_l * fib.f_v,
+                            F_pe=Fm * fib.f_pe, L_ce_dot=fib.L_ce_dot)
+
+
+_FIBRE_FIELDS = tuple(f for f in FibreState.__dataclass_fields__ if f != "status")
+
+
+def _false_position(lo, up, G_lo, G_up):
+    """Linear-interpolation start inside ``[lo, up]`` (midpoint when degenerate)."""
+    xf = lo + G_lo * (up - lo) / (G_lo - G_up)
+    ok = (xf >= lo) & (xf <= up)  # False for NaN
+    return np.where(ok, xf, 0.5 * (lo + up))
+
+
+#: Model classes by name.
+_MODELS: dict[str, type[MuscleModel]] = {
+    "constant": ConstantForce,
+    "hill": Hill,
+    "rigid": RigidTendonHill,
+}
+#: Valid model names for :func:`get_muscle_model`.
+MODEL_NAMES: tuple[str, ...] = tuple(_MODELS)
+
+
+def get_muscle_model(name: str, params: MuscleParameters, **options: Any) -> MuscleModel:
+    """The muscle model called ``name`` ("constant", "hill", "rigid") for ``params``.
+
+    ``options`` go to the class (``curves``; for "hill" also ``n_scan``, ``max_iter``).
+    Unknown names raise :class:`MuscleInputError` (a ValueError) listing the valid names.
+    """
+    key = name.strip().lower() if isinstance(name, str) else name
+    cls = _MODELS.get(key)
+    if cls is None:
+        raise MuscleInputError(
+            f"unknown muscle model {name!r}; valid names: {', '.join(MODEL_NAMES)}"
+        )
+    return cls(params, **options)
