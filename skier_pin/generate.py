@@ -54,12 +54,14 @@ literature as the author knows it, not checked against a source here):
   mu = 0.8 of :class:`skier_pin.dynamics.ContactSpec`; at 250 N straight_leg needs 0.82);
 * rail height 0 m (pole tips at podium level, attached to the slide wagon all cycle);
 * keyframes (:data:`KEYS`, degrees at 0, 0.1, 0.3, 0.6, 0.9 s): trunk inclination
-  12/20/42/58/32, trunk curvature 4/8/18/22/12, shoulder 72/70/72/-2/32 (minus
+  12/20/42/58/32, trunk curvature 4/8/18/22/12, shoulder 72/70/72/6/32 (minus
   0/8/16 deg at pole plant and peak force for narrow/medium/wide, so that the more
   flexed elbows do not lift the hands), wrist 5/5/0/-5/0; shank lean and knee per leg
-  style; plane of elevation per elbow style (narrow 90 deg throughout; medium 75 and wide
-  60 deg at pole plant, back to 90 deg by the end of poling so the arm passes behind the
-  trunk in the sagittal plane); elbow flexion at pole plant 45/60/75 deg and at peak
+  style; plane of elevation per elbow style, constant over the cycle (narrow 90, medium
+  75, wide 60 deg): MoBL's shoulder angles are singular at zero elevation (the plane of
+  elevation is undefined there and its muscles' moment arms vanish), so the plane never
+  moves and the elevation stays >= 6 deg, with the arm along the inclined trunk and the
+  hands at the hip at the end of poling; elbow flexion at pole plant 45/60/75 deg and at peak
   force 75/90/105 deg (narrow/medium/wide). Resulting pole inclination (from vertical):
   21-25 deg at pole plant, 29-38 deg at peak force, 53-57 deg at the end of poling;
 * heel lift: foot pitch bump ((1 - cos 2 pi u)/2)^2 of 14 deg (heel ~4.3 cm up) from
@@ -125,7 +127,7 @@ KEYS: dict[str, dict[str, tuple[float, ...]]] = {
     "common": {
         "trunk": (12.0, 20.0, 42.0, 58.0, 32.0),
         "curvature": (4.0, 8.0, 18.0, 22.0, 12.0),
-        "shoulder": (72.0, 70.0, 72.0, -2.0, 32.0),
+        "shoulder": (72.0, 70.0, 72.0, 6.0, 32.0),
         "wrist": (5.0, 5.0, 0.0, -5.0, 0.0),
     },
     "straight_leg": {"shank": (6.0, 8.0, 10.0, 8.0, 6.0), "knee": (6.0, 8.0, 14.0, 14.0, 10.0)},
@@ -133,9 +135,9 @@ KEYS: dict[str, dict[str, tuple[float, ...]]] = {
     "heel_lift": {"shank": (10.0, 12.0, 20.0, 16.0, 8.0), "knee": (5.0, 12.0, 40.0, 40.0, 18.0)},
     "narrow": {"elbow": (25.0, 45.0, 75.0, 12.0, 25.0), "plane": (90.0,) * 5,
                "rotation": (0.0,) * 5, "shoulder_offset": (0.0,) * 5},
-    "medium": {"elbow": (35.0, 60.0, 90.0, 15.0, 30.0), "plane": (78.0, 75.0, 84.0, 90.0, 86.0),
+    "medium": {"elbow": (35.0, 60.0, 90.0, 15.0, 30.0), "plane": (75.0,) * 5,
                "rotation": (0.0,) * 5, "shoulder_offset": (-6.0, -8.0, -8.0, 0.0, -3.0)},
-    "wide": {"elbow": (45.0, 75.0, 105.0, 18.0, 35.0), "plane": (65.0, 60.0, 76.0, 90.0, 80.0),
+    "wide": {"elbow": (45.0, 75.0, 105.0, 18.0, 35.0), "plane": (60.0,) * 5,
              "rotation": (0.0,) * 5, "shoulder_offset": (-12.0, -16.0, -16.0, 0.0, -6.0)},
 }
 

@@ -192,6 +192,26 @@ def criterion_from_name(name: str, power: float = 2.0, aux: float = 1e-2) -> Any
     raise UnknownNameError("criterion", name, ["minmax", "minmax-aux", "polynomial"])
 
 
+def _with_strength(muscles: list[dict[str, Any]],
+                   strength: float | dict[str, float]) -> list[dict[str, Any]]:
+    """Elements with F_max multiplied by an athlete strength factor.
+
+    ``strength`` is one factor for every element or a map group -> factor (groups not
+    named keep 1). It is a modelling assumption of the study, reported in the settings.
+    """
+    if isinstance(strength, (int, float)):
+        if strength == 1.0:
+            return muscles
+        if not strength > 0:
+            raise SkierPinError(f"strength factor must be > 0, got {strength!r}")
+        return [{**m, "F_max": m["F_max"] * strength} for m in muscles]
+    groups = {m["group"] for m in muscles}
+    unknown = sorted(set(strength) - groups)
+    if unknown:
+        raise UnknownNameError("muscle group", unknown[0], sorted(groups))
+    return [{**m, "F_max": m["F_max"] * strength.get(m["group"], 1.0)} for m in muscles]
+
+
 def _criterion_power(criterion: Any) -> float:
     p = getattr(criterion, "p", None)
     return float("inf") if p is None else float(p)
@@ -206,11 +226,14 @@ class FrameSolver:
     def __init__(self, model: SkierModel, muscle_model: str = "hill", criterion: Any = None,
                  contact: ContactSpec | None = None, weighting: str = "decomposition",
                  reserves: Reserves | None = None, solver: str | None = None,
-                 activation_min: float = 0.0, reactions: bool = True) -> None:
+                 activation_min: float = 0.0, reactions: bool = True,
+                 strength: float | dict[str, float] = 1.0) -> None:
         self.model = model
         self.criterion = criterion if criterion is not None else rc.MinMax()
         self.dyn = InverseDynamics(model, contact)
-        self.params = MuscleParameters.from_dicts(model.document["muscles"])
+        self.strength = strength
+        self.params = MuscleParameters.from_dicts(
+            _with_strength(model.document["muscles"], strength))
         self.muscle_model_name = muscle_model
         self.muscles = get_muscle_model(muscle_model, self.params)
         if weighting not in WEIGHTINGS:
@@ -315,7 +338,8 @@ def simulate(model: SkierModel, trial: Trial, muscle_model: str = "hill",
              weighting: str = "decomposition", reserves: Reserves | None = None,
              solver: str | None = None, reactions: bool = True, progress: bool | None = None,
              raise_on_failure: bool = False, metrics: bool = True,
-             solver_state: FrameSolver | None = None) -> Result:
+             solver_state: FrameSolver | None = None,
+             strength: float | dict[str, float] = 1.0) -> Result:
     """Run every frame of ``trial`` and return a :class:`Result`.
 
     Args:
@@ -333,13 +357,14 @@ def simulate(model: SkierModel, trial: Trial, muscle_model: str = "hill",
             recording it.
         metrics: compute the study metrics (:mod:`skier_pin.analysis`).
         solver_state: reuse a :class:`FrameSolver` (warm starts across trials).
+        strength: athlete strength factor on F_max (one number or group -> factor).
     """
     if trial.joint_names != model.joint_names:
         missing = sorted(set(model.joint_names) - set(trial.joint_names))
         raise SkierPinError(f"trial {trial.name!r} was made for another model (joint columns "
                             f"differ; missing: {', '.join(missing[:10])})")
     fs = solver_state or FrameSolver(model, muscle_model, criterion, contact, weighting,
-                                     reserves, solver, reactions=reactions)
+                                     reserves, solver, reactions=reactions, strength=strength)
     n, nm = trial.n_frames, model.n_muscles
     nan = np.full((n, nm), np.nan)
     res = {k: nan.copy() for k in ("activation", "tendon_force", "muscle_force",
@@ -400,6 +425,7 @@ def simulate(model: SkierModel, trial: Trial, muscle_model: str = "hill",
         lower_body=model.lower_body.copy(), model_summary=model.summary(),
         settings={
             "muscle_model": fs.muscle_model_name,
+            "strength_factor": fs.strength,
             "criterion": repr(fs.criterion),
             "weighting": fs.weighting,
             "solver": fs.solver_name or "default (proxsuite QP / HiGHS LP)",
