@@ -7,6 +7,8 @@
     skier-pin scale      --height H --mass M --out DIR [--model DIR]
     skier-pin build      [--out DIR] [--reference DIR]
     skier-pin bench      [--quick] [--json FILE]
+    skier-pin static-opt --model M.osim --coordinates Q.mot [--power 2] [--physiology] ...
+    skier-pin import-osim MODEL.osim --out DIR
 """
 
 from __future__ import annotations
@@ -138,6 +140,22 @@ def cmd_bench(args) -> int:
     return run(quick=args.quick, json_path=args.json, out_dir=args.out)
 
 
+def cmd_static_opt(argv: list[str]) -> int:
+    from .osim.cli import main_static_opt
+
+    return int(main_static_opt(argv) or 0)
+
+
+def cmd_import_osim(argv: list[str]) -> int:
+    from .osim.cli import main_import_osim
+
+    return int(main_import_osim(argv) or 0)
+
+
+#: Subcommands whose own argument parsers live in :mod:`skier_pin.osim.cli`.
+PASSTHROUGH = {"static-opt": cmd_static_opt, "import-osim": cmd_import_osim}
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="skier-pin", description=__doc__.split("\n")[0])
     sub = p.add_subparsers(dest="command", required=True)
@@ -168,6 +186,8 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--out", default="urdf")
     s.add_argument("--reference", default=None)
     s.set_defaults(func=cmd_build)
+    for name in PASSTHROUGH:
+        sub.add_parser(name, help=f"OpenSim interoperability ({name} --help for options)")
     s = sub.add_parser("bench", help="benchmark every stage against the budget")
     s.add_argument("--quick", action="store_true")
     s.add_argument("--json", default=None)
@@ -177,8 +197,11 @@ def parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = parser().parse_args(argv)
+    argv = list(sys.argv[1:] if argv is None else argv)
     try:
+        if argv and argv[0] in PASSTHROUGH:
+            return PASSTHROUGH[argv[0]](argv[1:])
+        args = parser().parse_args(argv)
         return int(args.func(args) or 0)
     except SkierPinError as exc:
         print(f"skier-pin: error: {exc}", file=sys.stderr)

@@ -40,6 +40,7 @@ class Trial:
         contact_active: (N, n_points) bool, or None (all active).
         synthetic: True for generated motion (labelled so in every output).
         metadata: free-form provenance (style, source files, parameters).
+        root_nq: size of the root block of q (7 for a free-flyer, 0 for a welded root).
     """
 
     name: str
@@ -53,6 +54,7 @@ class Trial:
     contact_active: np.ndarray | None = None
     synthetic: bool = False
     metadata: dict[str, Any] = field(default_factory=dict)
+    root_nq: int = 7
 
     def __post_init__(self) -> None:
         self.time = np.asarray(self.time, float)
@@ -74,9 +76,9 @@ class Trial:
                 raise TrialError(f"trial {self.name!r}: {label} is not finite at sample {r} "
                                  f"(t = {self.time[r]:.4f} s), column {c}")
             setattr(self, label, arr)
-        if self.q.shape[1] != 7 + len(self.joint_names):
+        if self.q.shape[1] != self.root_nq + len(self.joint_names):
             raise TrialError(f"trial {self.name!r}: q has {self.q.shape[1]} columns, expected "
-                             f"7 + {len(self.joint_names)} joints")
+                             f"{self.root_nq} (root) + {len(self.joint_names)} joints")
         if self.pole_force is not None:
             self.pole_force = np.asarray(self.pole_force, float)
             if self.pole_force.shape != (n, 2):
