@@ -26,10 +26,39 @@ from .errors import (  # noqa: E402
     UnknownNameError,
 )
 from .model import MuscleGeometry, SkierModel, load_skier  # noqa: E402
+from .scale import scale_skier  # noqa: E402
+from .trial import Trial  # noqa: E402
+from .dynamics import ContactSpec  # noqa: E402
+from .simulate import (  # noqa: E402
+    ROOT_RESIDUALS,
+    STUDY_STRENGTH,
+    FrameSolver,
+    Reserves,
+    Result,
+    simulate,
+)
+from .motion import double_poling, load_angles, load_markers, load_shipped  # noqa: E402
+from .analysis import compare_muscle_models, find_antagonists, study_metrics  # noqa: E402
 
 __version__ = "0.1.0"
 
 __all__ = [
+    "ROOT_RESIDUALS",
+    "STUDY_STRENGTH",
+    "ContactSpec",
+    "FrameSolver",
+    "Reserves",
+    "Result",
+    "Trial",
+    "compare_muscle_models",
+    "double_poling",
+    "find_antagonists",
+    "load_angles",
+    "load_markers",
+    "load_shipped",
+    "scale_skier",
+    "simulate",
+    "study_metrics",
     "ConfigurationError",
     "FrameFailure",
     "ModelFileError",

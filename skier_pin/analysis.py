@@ -142,6 +142,11 @@ def study_metrics(result: Result) -> dict[str, Any]:
     share["lower_body"] = _group_numbers(t, result, lower, work)
     share["upper_body"] = _group_numbers(t, result, ~lower, work)
     metrics["load_sharing"] = share
+    if result.reserve is not None and len(result.reserve_names):
+        peak = np.nanmax(np.abs(np.where(ok[:, None], result.reserve, 0.0)), axis=0)
+        metrics["reserve_peak"] = {n: float(v) for n, v in
+                                   zip(result.reserve_names, peak, strict=True)}
+        metrics["reserve_peak_max"] = float(peak.max())
     return metrics
 
 

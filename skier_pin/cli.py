@@ -54,7 +54,19 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--weighting", choices=("decomposition", "element"), default="decomposition")
     p.add_argument("--solver", default=None, help="recruitment backend (default automatic)")
     p.add_argument("--model", default=None, help="folder or .urdf of another athlete")
+    p.add_argument("--strength", type=float, default=None,
+                   help="athlete strength factor on F_max (default: the study's, "
+                        "skier_pin.STUDY_STRENGTH)")
+    p.add_argument("--no-residuals", action="store_true",
+                   help="no residual actuators on the root (unilateral contacts only)")
     p.add_argument("--no-report", action="store_true", help="skip report.html")
+
+
+def _study_options(args) -> dict[str, Any]:
+    from .simulate import ROOT_RESIDUALS, STUDY_STRENGTH
+
+    return {"strength": STUDY_STRENGTH if args.strength is None else args.strength,
+            "reserves": None if args.no_residuals else ROOT_RESIDUALS}
 
 
 def cmd_info(args) -> int:
@@ -70,7 +82,8 @@ def cmd_simulate(args) -> int:
     model = _load_model(args.model)
     trial = _trial(args, model)
     result = simulate(model, trial, muscle_model=args.muscle_model, criterion=_criterion(args),
-                      weighting=args.weighting, solver=args.solver, progress=True)
+                      weighting=args.weighting, solver=args.solver, progress=True,
+                      **_study_options(args))
     out = Path(args.out)
     result.save(out)
     if not args.no_report:
@@ -98,8 +111,10 @@ def cmd_compare_styles(args) -> int:
     rows: list[dict[str, Any]] = []
     results = {}
     for mm in models:
+        opts = _study_options(args)
         state = FrameSolver(model, mm, _criterion(args), weighting=args.weighting,
-                            solver=args.solver)
+                            solver=args.solver, reserves=opts["reserves"],
+                            strength=opts["strength"])
         for style in STYLES:
             trial = motion.load_shipped(style, args.elbow, model)
             r = simulate(model, trial, muscle_model=mm, progress=True, solver_state=state)

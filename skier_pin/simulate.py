@@ -56,6 +56,25 @@ class Reserves:
     penalty: float = 1e3
 
 
+ROOT_RESIDUALS = Reserves(
+    ("root_tx", "root_ty", "root_tz", "root_rx", "root_ry", "root_rz"),
+    strength=1.0, penalty=1e3)
+"""Residual actuators on the six root coordinates (1 N or 1 N·m per unit, cost 1e3).
+
+Kinematic data, measured or generated, is never exactly consistent with unilateral
+foot contacts (a lifted heel leaves a support *line*); OpenSim's and AnyBody's answer is
+a heavily penalized residual wrench at the root. The study reports its size
+(``Result.reserve``, ``metrics["root_residual_max"]``)."""
+
+STUDY_STRENGTH = 4.0
+"""Athlete strength factor on F_max used by the double-poling study (see docs/MODEL.md).
+
+MyoSuite's muscles are an average adult's (MoBL-ARMS, Christophy, Rajagopal); with
+F_max x 1 the lumbar extensors carry only about a third of the flexion-extension
+torque the generated cycles need at the end of poling, and the shoulder depressors are
+at their limit. One uniform factor, the same for every style and muscle model."""
+
+
 @dataclass
 class Result:
     """Outputs of :func:`simulate` (rows: frames).
@@ -431,7 +450,9 @@ def simulate(model: SkierModel, trial: Trial, muscle_model: str = "hill",
             "solver": fs.solver_name or "default (proxsuite QP / HiGHS LP)",
             "contact": {"kind": fs.dyn.contact.kind, "mu": fs.dyn.contact.mu},
             "driven_coordinates": fs.dyn.driven,
-            "reserves": None if reserves is None else list(reserves.coordinates),
+            "reserves": None if fs.reserves is None else {
+                "coordinates": list(fs.reserves.coordinates),
+                "strength": fs.reserves.strength, "penalty": fs.reserves.penalty},
             "wall_time_s": _time.perf_counter() - t_start,
         },
     )
