@@ -16,6 +16,8 @@ from ._threads import limit_blas_threads
 
 limit_blas_threads()
 
+from .analysis import compare_muscle_models, find_antagonists, study_metrics  # noqa: E402
+from .dynamics import ContactSpec  # noqa: E402
 from .errors import (  # noqa: E402
     ConfigurationError,
     FrameFailure,
@@ -26,9 +28,8 @@ from .errors import (  # noqa: E402
     UnknownNameError,
 )
 from .model import MuscleGeometry, SkierModel, load_skier  # noqa: E402
+from .motion import double_poling, load_angles, load_markers, load_shipped  # noqa: E402
 from .scale import scale_skier  # noqa: E402
-from .trial import Trial  # noqa: E402
-from .dynamics import ContactSpec  # noqa: E402
 from .simulate import (  # noqa: E402
     ROOT_RESIDUALS,
     STUDY_STRENGTH,
@@ -37,8 +38,7 @@ from .simulate import (  # noqa: E402
     Result,
     simulate,
 )
-from .motion import double_poling, load_angles, load_markers, load_shipped  # noqa: E402
-from .analysis import compare_muscle_models, find_antagonists, study_metrics  # noqa: E402
+from .trial import Trial  # noqa: E402
 
 __version__ = "0.1.0"
 

@@ -50,10 +50,11 @@ MyoTorso elements (and a few arm elements) this gives L_slack < 0, L0 longer tha
 whole element, or a fibre outside MuJoCo's own active range at the standing reference
 posture (their lengthranges are not physiological); for those the fibre is taken as
 optimal at the reference posture and L_mt(ref) is split with the median fibre fraction
-of the well-posed elements of the same source model (:func:`_fix_parameters`). The element's
-``parameter_source`` says which rule was used. v_max is 10 L_opt/s for every element (see :data:`DEFAULT_V_MAX`). MuJoCo's muscle has no pennation: the
-pennation angle at optimal length is 0 for every element (a documented deviation
-from the seed's model; the Hill model in :mod:`skier_pin.muscles` supports it).
+of the well-posed elements of the same source model (:func:`_fix_parameters`). The
+element's ``parameter_source`` says which rule was used. v_max is 10 L_opt/s for every
+element (:data:`DEFAULT_V_MAX`). MuJoCo's muscle has no pennation: the pennation angle
+at optimal length is 0 for every element (a documented deviation from the seed's model;
+the Hill model in :mod:`skier_pin.muscles` supports it).
 """
 
 from __future__ import annotations

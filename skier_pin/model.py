@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 
 from .couplings import Couplings
-from .errors import ConfigurationError, ModelFileError, UnknownNameError
+from .errors import ModelFileError, UnknownNameError
 from .paths import MusclePaths, PathState
 
 PACKAGE_ROOT = Path(__file__).resolve().parent

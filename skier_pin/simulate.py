@@ -34,8 +34,8 @@ import pinocchio as pin
 import recruitment as rc
 
 from .dynamics import ContactSpec, InverseDynamics
-from .io import write_atomic
 from .errors import FrameFailure, SkierPinError, UnknownNameError
+from .io import write_atomic
 from .model import SkierModel
 from .muscles import MuscleParameters, get_muscle_model
 from .trial import Trial
