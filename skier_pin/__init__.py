@@ -31,19 +31,18 @@ from .model import MuscleGeometry, SkierModel, load_skier  # noqa: E402
 from .motion import double_poling, load_angles, load_markers, load_shipped  # noqa: E402
 from .scale import scale_skier  # noqa: E402
 from .simulate import (  # noqa: E402
-    ROOT_RESIDUALS,
     STUDY_STRENGTH,
     FrameSolver,
     Reserves,
     Result,
     simulate,
+    study_reserves,
 )
 from .trial import Trial  # noqa: E402
 
 __version__ = "0.1.0"
 
 __all__ = [
-    "ROOT_RESIDUALS",
     "STUDY_STRENGTH",
     "ContactSpec",
     "FrameSolver",
@@ -59,6 +58,7 @@ __all__ = [
     "scale_skier",
     "simulate",
     "study_metrics",
+    "study_reserves",
     "ConfigurationError",
     "FrameFailure",
     "ModelFileError",

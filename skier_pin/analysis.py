@@ -110,7 +110,7 @@ def group_index(groups: list[str], names: tuple[str, ...]) -> np.ndarray:
 def study_metrics(result: Result) -> dict[str, Any]:
     """Metrics of one simulated cycle, with units in the key names."""
     t = result.time
-    ok = np.array([s == "optimal" for s in result.status])
+    ok = np.array([s in ("optimal", "inaccurate") for s in result.status])
     fm = np.where(ok[:, None], result.muscle_force, 0.0)
     vce = np.where(ok[:, None], result.fibre_speed, 0.0)
     pmet = metabolic_power(fm, vce)

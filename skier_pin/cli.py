@@ -58,15 +58,15 @@ def _add_run_options(p: argparse.ArgumentParser) -> None:
                    help="athlete strength factor on F_max (default: the study's, "
                         "skier_pin.STUDY_STRENGTH)")
     p.add_argument("--no-residuals", action="store_true",
-                   help="no residual actuators on the root (unilateral contacts only)")
+                   help="no fallback reserve actuators (frames the muscles cannot carry fail)")
     p.add_argument("--no-report", action="store_true", help="skip report.html")
 
 
-def _study_options(args) -> dict[str, Any]:
-    from .simulate import ROOT_RESIDUALS, STUDY_STRENGTH
+def _study_options(args, model) -> dict[str, Any]:
+    from .simulate import STUDY_STRENGTH, study_reserves
 
     return {"strength": STUDY_STRENGTH if args.strength is None else args.strength,
-            "reserves": None if args.no_residuals else ROOT_RESIDUALS}
+            "reserves": None if args.no_residuals else study_reserves(model)}
 
 
 def cmd_info(args) -> int:
@@ -83,7 +83,7 @@ def cmd_simulate(args) -> int:
     trial = _trial(args, model)
     result = simulate(model, trial, muscle_model=args.muscle_model, criterion=_criterion(args),
                       weighting=args.weighting, solver=args.solver, progress=True,
-                      **_study_options(args))
+                      **_study_options(args, model))
     out = Path(args.out)
     result.save(out)
     if not args.no_report:
@@ -111,7 +111,7 @@ def cmd_compare_styles(args) -> int:
     rows: list[dict[str, Any]] = []
     results = {}
     for mm in models:
-        opts = _study_options(args)
+        opts = _study_options(args, model)
         state = FrameSolver(model, mm, _criterion(args), weighting=args.weighting,
                             solver=args.solver, reserves=opts["reserves"],
                             strength=opts["strength"])

@@ -151,7 +151,7 @@ def _axial(result: Result) -> np.ndarray:
 
 
 def _ok(result: Result) -> np.ndarray:
-    return np.array([s == "optimal" for s in result.status], bool)
+    return np.array([s in ("optimal", "inaccurate") for s in result.status], bool)
 
 
 def _lower(result: Result) -> np.ndarray:

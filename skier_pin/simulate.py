@@ -41,6 +41,9 @@ from .muscles import MuscleParameters, get_muscle_model
 from .trial import Trial
 
 WEIGHTINGS = ("decomposition", "element")
+SOLVED = ("optimal", "inaccurate")
+EQUATION_TOLERANCE = 1e-6
+"""Largest accepted equality residual [N·m] / [N] of a solved frame."""
 
 
 @dataclass(frozen=True)
@@ -56,15 +59,21 @@ class Reserves:
     penalty: float = 1e3
 
 
-ROOT_RESIDUALS = Reserves(
-    ("root_tx", "root_ty", "root_tz", "root_rx", "root_ry", "root_rz"),
-    strength=1.0, penalty=1e3)
-"""Residual actuators on the six root coordinates (1 N or 1 N·m per unit, cost 1e3).
+def study_reserves(model: SkierModel, strength: float = 1.0,
+                   penalty: float = 1e3) -> Reserves:
+    """Reserve actuators on every coordinate (root residuals included), a fallback.
 
-Kinematic data, measured or generated, is never exactly consistent with unilateral
-foot contacts (a lifted heel leaves a support *line*); OpenSim's and AnyBody's answer is
-a heavily penalized residual wrench at the root. The study reports its size
-(``Result.reserve``, ``metrics["root_residual_max"]``)."""
+    :class:`FrameSolver` solves each frame without them first; only a frame the muscles
+    and contacts cannot carry is solved again with them, so they never replace muscle
+    force the muscles can give. Kinematic data is never exactly consistent with
+    unilateral foot contacts (a lifted heel leaves a support *line*), and a uniform
+    athlete strength still leaves a few frames beyond the muscles' capacity; OpenSim's
+    and AnyBody's answer is a heavily penalized reserve per coordinate. The study
+    reports every use (``Result.reserve``, ``metrics["reserve_peak"]``,
+    ``summary["reserve_frames"]``).
+    """
+    return Reserves(tuple(model.coordinate_names), strength=strength, penalty=penalty)
+
 
 STUDY_STRENGTH = 4.0
 """Athlete strength factor on F_max used by the double-poling study (see docs/MODEL.md).
@@ -116,11 +125,16 @@ class Result:
     @property
     def failed(self) -> list[int]:
         """Indices of frames that were not solved."""
-        return [k for k, s in enumerate(self.status) if s != "optimal"]
+        return [k for k, s in enumerate(self.status) if s not in SOLVED]
+
+    @property
+    def inaccurate(self) -> list[int]:
+        """Frames whose equations hold but whose optimality was not confirmed."""
+        return [k for k, s in enumerate(self.status) if s == "inaccurate"]
 
     @property
     def worst_residual(self) -> float:
-        ok = [k for k in range(len(self.status)) if self.status[k] == "optimal"]
+        ok = [k for k in range(len(self.status)) if self.status[k] in SOLVED]
         return float(np.max(self.residual[ok])) if ok else float("nan")
 
     def summary(self) -> dict[str, Any]:
@@ -136,6 +150,10 @@ class Result:
             "failed_frames": [{"frame": k, "time_s": float(self.time[k]),
                                "status": self.status[k], "message": self.messages.get(k, "")}
                               for k in self.failed],
+            "inaccurate_frames": self.inaccurate,
+            "reserve_frames": [] if self.reserve is None else [
+                int(k) for k in np.flatnonzero(np.nan_to_num(np.abs(self.reserve)).max(
+                    axis=1, initial=0.0) > 0.0)],
             "solve_time_ms_median": float(np.median(self.solve_time) * 1e3),
             "minmax_levels_median": float(np.median(self.levels)),
         }
@@ -275,8 +293,15 @@ class FrameSolver:
         else:
             self._reserve_cols = np.zeros((nv, 0))
         self.free_names = self.dyn.free_names + self.reserve_names
-        self.recruiter = rc.Recruiter(self.criterion, n=model.n_muscles, k=nv,
-                                      m=len(self.free_names), solver=solver)
+        # Reserves are a fallback: a frame is first solved without them (so that the
+        # criterion can never trade muscle activity for reserve force), and only a frame
+        # the muscles cannot carry is solved again with them.
+        n_plain = len(self.dyn.free_names)
+        self.recruiter = rc.Recruiter(self.criterion, n=model.n_muscles, k=nv, m=n_plain,
+                                      solver=solver)
+        self.recruiter_reserves = (
+            rc.Recruiter(self.criterion, n=model.n_muscles, k=nv, m=len(self.free_names),
+                         solver=solver) if self.reserve_names else None)
         self.solver_name = solver
         self.reactions = reactions
         pm = model.model
@@ -286,7 +311,20 @@ class FrameSolver:
         self._pm = pm
 
     def solve_frame(self, trial: Trial, k: int) -> dict[str, Any]:
-        """Solve frame ``k`` of ``trial``; raises FrameFailure with the reason."""
+        """Solve frame ``k`` of ``trial``; raises FrameFailure with the reason.
+
+        A frame that fails on warm solvers is tried once more on cold ones (the strict
+        min/max levels are numerically delicate, and a stale warm start can derail them).
+        """
+        try:
+            return self._solve_frame(trial, k)
+        except FrameFailure:
+            for rec in (self.recruiter, self.recruiter_reserves):
+                if rec is not None:
+                    rec.reset()
+            return self._solve_frame(trial, k)
+
+    def _solve_frame(self, trial: Trial, k: int) -> dict[str, Any]:
         sk, pm, data = self.model, self._pm, self.dyn.data
         cp = sk.couplings
         q, v, a = trial.q[k], trial.v[k], trial.a[k]
@@ -316,27 +354,42 @@ class FrameSolver:
         # rows: coordinates; columns: elements (moment_arm is elements x coordinates)
         A = moment_arm.T * (fmax * lin.H)[None, :]
         b = eq.tau - moment_arm.T @ (fmax * lin.f0)
-        B = np.concatenate([eq.B, self._reserve_cols], axis=1)
         nres = self._reserve_cols.shape[1]
-        free_lower = np.concatenate([eq.free_lower, np.full(nres, -np.inf)])
-        free_upper = np.concatenate([eq.free_upper, np.full(nres, np.inf)])
-        free_cost = np.concatenate([np.zeros(len(eq.free_lower)),
-                                    np.full(nres, self.reserves.penalty if nres else 0.0)])
         t0 = _time.perf_counter()
         try:
             sol = self.recruiter.solve(A, b, lower=self.activation_min, upper=1.0,
-                                       weights=self.weights, B=B, free_lower=free_lower,
-                                       free_upper=free_upper, free_cost=free_cost,
-                                       row_names=sk.coordinate_names)
+                                       weights=self.weights, B=eq.B, free_lower=eq.free_lower,
+                                       free_upper=eq.free_upper, row_names=sk.coordinate_names)
+            B = np.concatenate([eq.B, np.zeros_like(self._reserve_cols)], axis=1)
+            lam_extra = np.zeros(nres)
         except rc.RecruitmentError as exc:
-            raise FrameFailure(f"frame {k} (t = {trial.time[k]:.4f} s): {exc}") from exc
+            if self.recruiter_reserves is None:
+                raise FrameFailure(f"frame {k} (t = {trial.time[k]:.4f} s): {exc}") from exc
+            B = np.concatenate([eq.B, self._reserve_cols], axis=1)
+            free_lower = np.concatenate([eq.free_lower, np.full(nres, -np.inf)])
+            free_upper = np.concatenate([eq.free_upper, np.full(nres, np.inf)])
+            free_cost = np.concatenate([np.zeros(len(eq.free_lower)),
+                                        np.full(nres, self.reserves.penalty)])
+            try:
+                sol = self.recruiter_reserves.solve(
+                    A, b, lower=self.activation_min, upper=1.0, weights=self.weights, B=B,
+                    free_lower=free_lower, free_upper=free_upper, free_cost=free_cost,
+                    row_names=sk.coordinate_names)
+            except rc.RecruitmentError as exc2:
+                raise FrameFailure(f"frame {k} (t = {trial.time[k]:.4f} s): {exc2}") from exc2
+            lam_extra = None
         dt = _time.perf_counter() - t0
-        if sol.status != "optimal":
-            raise FrameFailure(f"frame {k} (t = {trial.time[k]:.4f} s): solver status "
-                               f"{sol.status}")
         act = np.asarray(sol.x)
-        lam = np.asarray(sol.free)
+        lam = np.asarray(sol.free) if lam_extra is None else np.concatenate(
+            [np.asarray(sol.free), lam_extra])
         residual = float(np.max(np.abs(A @ act + B @ lam - b)))
+        # "inaccurate": the equations hold but the solver's optimality (KKT to 1e-8) was
+        # not confirmed; kept, flagged per frame, counted in the summary
+        accepted = sol.status == "optimal" or (
+            sol.status == "inaccurate" and residual <= EQUATION_TOLERANCE)
+        if not accepted:
+            raise FrameFailure(f"frame {k} (t = {trial.time[k]:.4f} s): solver status "
+                               f"{sol.status}; {getattr(sol, 'message', '')}")
         tendon = fmax * (lin.f0 + lin.H * act)
         ev = self.muscles.evaluate(st.length, st.speed, act)
         out = {
@@ -346,6 +399,7 @@ class FrameSolver:
             "tip_velocity": tip_vel, "residual": residual, "iterations": sol.iterations,
             "levels": len(getattr(sol, "levels", []) or []), "solve_time": dt,
             "reserve": lam[len(eq.free_lower):],
+            "status": sol.status,
         }
         if self.reactions:
             out["reactions"] = self.dyn.joint_reactions(q, v, a, tendon, lam, forces)
@@ -411,7 +465,7 @@ def simulate(model: SkierModel, trial: Trial, muscle_model: str = "hill",
             status.append("failed")
             messages[k] = str(exc)
             continue
-        status.append("optimal")
+        status.append(out["status"])
         for key in res:
             res[key][k] = out[key]
         contact_f[k] = out["contact"] if npts else 0.0

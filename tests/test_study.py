@@ -56,7 +56,7 @@ def test_skiing_work_interval_and_value():
 @pytest.fixture(scope="module")
 def study(skier):
     out = {}
-    fs = sp.FrameSolver(skier, "hill", rc.MinMax(), reserves=sp.ROOT_RESIDUALS,
+    fs = sp.FrameSolver(skier, "hill", rc.MinMax(), reserves=sp.study_reserves(skier),
                         strength=sp.STUDY_STRENGTH, reactions=False)
     for style in ("straight_leg", "heel_lift", "knee_bend"):
         trial = sp.load_shipped(style, "medium", skier)
@@ -74,8 +74,11 @@ def test_full_study_runs_on_all_styles(study):
         assert m["metabolic_work_J"] > 0 and m["skiing_work_J"] > 0
         assert 0 < m["efficiency"] < 0.25  # below the concentric efficiency itself
         assert m["impulse_Ns"] > 0
-        # root residuals stay small against body weight (kinematic inconsistency only)
-        assert m["reserve_peak_max"] < 0.02 * 9.81 * 91.7
+        # reserves are a fallback: frames that used them are reported, the rest have none
+        used = r.summary()["reserve_frames"]
+        assert len(used) <= 0.25 * r.trial.n_frames, (style, used)
+        unused = np.setdiff1d(np.arange(r.trial.n_frames), used)
+        assert np.all(np.nan_to_num(r.reserve[unused]) == 0.0)
         assert r.trial.synthetic
 
 
@@ -100,7 +103,7 @@ def test_antagonist_finder_changes_only_the_copy(skier):
     before = [m["L_slack"] for m in skier.document["muscles"]]
     out = sp.find_antagonists(skier, trial, "TRIlong_r", slack_factor=0.9,
                               muscle_model="hill", criterion=rc.MinMax(),
-                              strength=sp.STUDY_STRENGTH, reserves=sp.ROOT_RESIDUALS)
+                              strength=sp.STUDY_STRENGTH, reserves=sp.study_reserves(skier))
     assert [m["L_slack"] for m in skier.document["muscles"]] == before
     assert out["muscle"] == "TRIlong_r"
     for row in out["antagonists"]:

@@ -1,0 +1,321 @@
+r"""Min/max recruitment: strict (iterated LPs, Damsgaard et al. 2001) and AnyBody's MinMaxAux.
+
+Strict min/max (seed eq. 28 with weights)::
+
+    min β   s.t.  w_i a_i ≤ β,  lower ≤ a ≤ upper,  A a + B μ = b,  free bounds
+
+determines only the maximal activations. Following Damsgaard et al. (2001) and the seed text after
+eq. 28 we iterate: find the elements that sit at the bound β* in *every* optimum, fix them there,
+move them out of the max (their contribution stays in the equations through their fixed value,
+which is the same as moving it to the right-hand side), and minimize the max of the rest, until
+every element is determined. The result is the lexicographic min/max point, which is unique for
+``a`` (for a convex feasible set the leximax-optimal vector of the ``w_i a_i`` is unique).
+
+Exact "in every optimum" test, by LP duality. The level LP's multipliers ``π_i ≥ 0`` of the rows
+``w_i a_i − β ≤ 0`` satisfy ``Σ_i π_i = 1`` (stationarity in the free variable β, whose cost is 1),
+so at least one is positive, and complementary slackness holds between *any* optimal primal and
+*any* optimal dual: an element with ``π_i > 0`` is therefore at β* in every optimum -- a
+certificate. We fix exactly the certified elements (``π_i > 1e-7``, also tight in the primal) and
+solve again. Forced elements the simplex happened to give ``π_i = 0`` are not lost: while one
+remains, the next LP has the same optimum β* (a point with slack for it would have been an
+optimum of the previous LP with slack for a forced element) and its multipliers again sum to 1
+over the still-free rows; so every LP fixes at least one element, only forced elements are ever
+fixed, and consecutive LPs with equal β* form one level. This replaces the "max Σ t_i over the
+optimal face" test (fix β = β*, maximize capped slacks, drop elements with slack, repeat),
+which we implemented first: it gives the same sets, but it needs at least one more LP per
+level, and its face LPs (β pinned at its optimum) are degenerate -- on the 450-element benchmark
+HiGHS's warm-started dual simplex stalled on them for minutes.
+
+Shortcuts, all consistent with the lexicographic definition: elements with a zero column of
+``A`` do not enter the equations and are set to their lower bound (reported in
+``Solution.undetermined``); elements with ``lower = upper`` are fixed from the start; when
+``β* = max w_i lower_i`` over the remaining elements (to 1e-6 of the first level's β*: after
+tens of levels the final β* = 0 comes out as ~1e-7) they are all at their lower bounds.
+Fixed elements take the LP's value (``β*/w_i`` to the LP tolerance, and jointly feasible with
+the rest, so the next level is feasible). At the last levels the system left for the free
+elements can be overdetermined (e.g. 100 equations, 24 free variables) and consistent only up
+to round-off; if a level LP then fails, the fixed values get a band of ±1e-9 (then ±1e-7) and
+the LP is solved again, and the reported activations are the final LP's (consistent with λ).
+The message says so, and the KKT certificate then contains ``|multiplier| × band`` terms, so the
+Recruiter does not downgrade such a result to "inaccurate" on its KKT residuals.
+
+Free-variable cost ``Σ c_j |λ_j|`` (LP-type): the first level minimizes ``β + Σ c_j |λ_j|``; that
+cost is then held at its optimal value (one pinned row) in the later levels, and the last LP picks
+the cheapest λ for the final activations.
+
+Implementation: one LP model for all levels, ``z = [a, μ, β, s]`` (``s`` the ``|μ_j|`` epigraph
+of costly free variables); levels only change bounds, so a persistent HiGHS model re-solves them
+from the previous basis. At a new frame the changed coefficients are changed in place (or the
+matrix re-passed when most of it changed) and the basis of the previous frame's first level is
+restored.
+
+MinMaxAux (``aux = ε > 0``): ``min β + (ε/2) Σ w_i a_i² + Σ c λ²  s.t.  w_i a_i ≤ β`` -- one QP.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from .kkt import KKTResiduals, kkt_residuals
+from .polish import polish
+from .problem import ScaledProblem
+from .solvers import Backend, HighsBackend
+from .standard import Outcome, StandardQP
+
+__all__ = ["MinMaxState", "solve_minmax_aux", "solve_minmax_strict"]
+
+_ids = itertools.count(1)
+_BAND = 0.0  # fixed activations are exact unless a level fails (then 1e-9, 1e-7)
+_MAX_BAND = 1e-7
+_TAIL = 1e-6  # last level: β* within this fraction of the first level of the lower bounds
+_DUAL_CERTIFICATE = 1e-7  # multiplier above which a tight row is certainly tight in every optimum
+
+
+@dataclass
+class MinMaxState:
+    """Warm-start information kept by a Recruiter between frames."""
+
+    level1_basis: Any = None
+    lp_count: list[int] = field(default_factory=list)  # LPs per frame (statistics)
+
+
+def _fail(n: int, m: int, z: np.ndarray, status: str, it: int, sit: int, msg: str) -> Outcome:
+    inf = float("inf")
+    return Outcome(
+        z[:n], z[n : n + m], status, it, sit, KKTResiduals(inf, inf, inf, inf), message=msg
+    )
+
+
+def solve_minmax_aux(sp: ScaledProblem, backend: Backend, aux: float) -> Outcome:
+    """AnyBody MinMaxAux: one QP in ``z = [a, μ, β]``."""
+    p = sp.original
+    n, m = p.n, p.m
+    w = p.weights
+    nz = n + m + 1
+    G = np.zeros((n, nz))
+    G[np.arange(n), np.arange(n)] = w
+    G[:, n + m] = -1.0
+    qp = StandardQP(
+        h=np.concatenate([aux * w, 2.0 * sp.cost2, [0.0]]),
+        g=np.concatenate([np.zeros(n + m), [1.0]]),
+        E=np.hstack([sp.E, np.zeros((p.k, 1))]),
+        e=sp.b,
+        G=G,
+        gl=np.full(n, -np.inf),
+        gu=np.zeros(n),
+        l=np.concatenate([p.lower, sp.free_lower, [-np.inf]]),
+        u=np.concatenate([p.upper, sp.free_upper, [np.inf]]),
+    )
+    res = polish(qp, backend.solve(qp))
+    if res.status != "optimal":
+        return _fail(n, m, res.z, res.status, 1, res.iterations, "MinMaxAux QP not solved")
+    z = np.clip(res.z, qp.l, qp.u)
+    kkt = kkt_residuals(qp, z, res.y, res.y_in, res.nu)
+    return Outcome(z[:n], z[n : n + m], "optimal", 1, res.iterations, kkt)
+
+
+def solve_minmax_strict(
+    sp: ScaledProblem,
+    backend: Backend,
+    state: MinMaxState | None = None,
+    *,
+    tol: float = 1e-8,
+) -> Outcome:
+    """Lexicographic (strict) min/max by iterated LPs (see the module docstring).
+
+    Args:
+        tol: activity tolerance on ``β* − w_i a_i`` (weighted-activation units) deciding
+            "tight"; must exceed the LP solver's feasibility tolerance.
+
+    Returns:
+        Outcome with ``levels`` the distinct β* (strictly decreasing), ``iterations`` the number
+        of LPs, and ``kkt`` the elementwise maximum over all LPs of their KKT residuals
+        evaluated at the *final* point with that LP's multipliers (for an LP any optimal primal
+        and any optimal dual are complementary, so this certifies that the final point is
+        optimal at every level).
+    """
+    state = state if state is not None else MinMaxState()
+    p = sp.original
+    n, m, k = p.n, p.m, p.k
+    w, lo, up = p.weights, p.lower, p.upper
+    costly = np.flatnonzero(sp.cost1 > 0.0)
+    mc = costly.size
+    ia = np.arange(n)
+    ib = n + m
+    nz = n + m + 1 + mc
+    n_pin = 1 if mc else 0
+
+    E = np.hstack([sp.E, np.zeros((k, 1 + mc))])
+    G = np.zeros((n + 2 * mc + n_pin, nz))
+    G[ia, ia] = w
+    G[ia, ib] = -1.0
+    for r, j in enumerate(costly):
+        col = n + m + 1 + r
+        G[n + 2 * r, n + j], G[n + 2 * r, col] = -1.0, 1.0
+        G[n + 2 * r + 1, n + j], G[n + 2 * r + 1, col] = 1.0, 1.0
+    if mc:
+        G[-1, n + m + 1 :] = sp.cost1[costly]
+    gl = np.concatenate([np.full(n, -np.inf), np.zeros(2 * mc), np.full(n_pin, -np.inf)])
+    gu = np.concatenate([np.zeros(n), np.full(2 * mc, np.inf), np.full(n_pin, np.inf)])
+    g = np.zeros(nz)
+    g[ib] = 1.0
+    g[n + m + 1 :] = sp.cost1[costly]
+    lz = np.concatenate([lo, sp.free_lower, [-np.inf], np.zeros(mc)])
+    uz = np.concatenate([up, sp.free_upper, [np.inf], np.full(mc, np.inf)])
+    qp = StandardQP(np.zeros(nz), g, E, sp.b, G, gl, gu, lz, uz, matrix_id=next(_ids))
+
+    determined = np.zeros(n, dtype=bool)
+    value = np.zeros(n)
+    colmax = np.max(np.abs(sp.A), axis=0) if k else np.zeros(n)
+    zero_col = colmax <= 1e-14
+    undetermined = np.flatnonzero(zero_col & (lo < up))
+    pre = zero_col | (lo == up)
+    fixed_by_level = np.zeros(n, dtype=bool)
+    band = 0.0  # pre-fixed elements are exact; level-fixed ones get _BAND (module docstring)
+
+    def fix(mask: np.ndarray, v: np.ndarray) -> None:
+        qp.l[ia[mask]] = np.maximum(v[mask] - band, lo[mask])
+        qp.u[ia[mask]] = np.minimum(v[mask] + band, up[mask])
+        qp.gu[ia[mask]] = np.inf  # the fixed element leaves the max
+        value[mask] = v[mask]
+        determined[mask] = True
+
+    fix(pre, lo)
+    band = _BAND
+    lps = 0
+    solver_iters = 0
+    betas: list[float] = []
+    snapshots: list[tuple[StandardQP, Any, float]] = []
+    use_basis = isinstance(backend, HighsBackend)
+
+    def run() -> Any:
+        nonlocal lps, solver_iters
+        res = backend.solve(qp)
+        lps += 1
+        solver_iters += res.iterations
+        return res
+
+    while not determined.all():
+        R = ~determined
+        if use_basis and not betas and state.level1_basis is not None:
+            backend.set_basis(state.level1_basis)  # type: ignore[attr-defined]
+        res = run()
+        while res.status != "optimal" and betas and band < _MAX_BAND:
+            # The values fixed so far satisfy the equations only to the LP tolerance; deep in
+            # the iteration (tens of levels, hundreds of fixed activations) the rest can become
+            # infeasible by ~1e-9 (HiGHS then reports "infeasible", or stalls at its iteration
+            # limit). Give the fixed activations a band of that size and retry.
+            band = 1e-9 if band == 0.0 else 100.0 * band
+            f = fixed_by_level
+            qp.l[ia[f]] = np.maximum(value[f] - band, lo[f])
+            qp.u[ia[f]] = np.minimum(value[f] + band, up[f])
+            res = run()
+        if res.status != "optimal":
+            msg = f"min/max LP {lps} (after {len(betas)} levels) not solved ({res.status})"
+            return _fail(n, m, res.z, res.status if not betas else "error", lps, solver_iters, msg)
+        if use_basis and not betas:
+            state.level1_basis = backend.get_basis()  # type: ignore[attr-defined]
+        z = res.z
+        beta = float(z[ib]) + 0.0  # + 0.0: no "-0.0" levels
+        snapshots.append((_copy_qp(qp), res, beta))
+        if not betas and mc:
+            # Hold the free cost at its optimum from now on (see module docstring).
+            qp.gu[-1] = float(sp.cost1[costly] @ z[n + m + 1 :]) + tol
+        betas.append(beta)
+        a = z[ia]
+        # β* is the max of the lower bounds: every remaining element sits at its lower bound.
+        # Relative to the first level, because after tens of levels the last β* is round-off
+        # (1e-7 instead of 0) and would otherwise be peeled off a few elements per LP.
+        if np.all(w[R] * lo[R] >= beta - max(tol, _TAIL * abs(betas[0]))):
+            fix(R, lo)
+            fixed_by_level |= R
+            break
+        tight = R & (w * a >= beta - tol)
+        certified = tight & (res.y_in[:n] > _DUAL_CERTIFICATE)
+        if not certified.any():
+            # Round-off only (the multipliers sum to 1): take the most active tight rows.
+            pi = np.where(tight, res.y_in[:n], -np.inf)
+            certified = (
+                tight & (pi >= np.max(pi) - 1e-12)
+                if tight.any()
+                else R & (w * a >= np.max(w[R] * a[R]) - tol)
+            )
+        fix(certified, np.clip(a, lo, up))
+        fixed_by_level |= certified
+
+    # Final LP: activations all fixed; the cheapest admissible free variables.
+    qp.g[ib] = 0.0
+    qp.l[ib], qp.u[ib] = 0.0, 0.0
+    qp.gu[ia] = np.inf
+    if m or band:
+        res = run()
+        while res.status != "optimal" and band < _MAX_BAND:  # as for the levels
+            band = 1e-9 if band == 0.0 else 100.0 * band
+            f = fixed_by_level
+            qp.l[ia[f]] = np.maximum(value[f] - band, lo[f])
+            qp.u[ia[f]] = np.minimum(value[f] + band, up[f])
+            res = run()
+        if res.status != "optimal":
+            return _fail(n, m, res.z, "error", lps, solver_iters, "final LP not solved")
+        mu = res.z[n : n + m]
+        # Within a band the LP's values are the consistent ones (they satisfy the equations).
+        a = np.clip(res.z[ia], qp.l[ia], qp.u[ia]) if band else value.copy()
+    else:
+        mu = np.zeros(0)
+        a = value.copy()
+    kkt = _level_kkt(snapshots, a, mu, costly)
+    state.lp_count.append(lps)
+    levels: list[float] = []
+    for beta in betas:  # consecutive LPs with the same optimum are one level
+        if not levels or abs(beta - levels[-1]) > 10.0 * tol:
+            levels.append(beta)
+    notes = []
+    if undetermined.size:
+        notes.append(
+            f"{undetermined.size} element(s) with a zero column of A are undetermined by the "
+            f"equations and were set to their lower bound: {undetermined[:20].tolist()}"
+        )
+    if band:
+        # The KKT certificate then carries |multiplier| × band in complementarity/bounds.
+        notes.append(
+            f"round-off: activations fixed at earlier levels were allowed to move by ±{band:g} "
+            "so that the later levels stay feasible"
+        )
+    msg = "; ".join(notes)
+    return Outcome(
+        a,
+        mu,
+        "optimal",
+        lps,
+        solver_iters,
+        kkt,
+        tuple(levels),
+        tuple(int(i) for i in undetermined),
+        msg,
+        kkt_checked=band == 0.0,
+    )
+
+
+def _copy_qp(qp: StandardQP) -> StandardQP:
+    # E and G are shared (never modified in place); the vectors change between levels.
+    return StandardQP(
+        qp.h, qp.g.copy(), qp.E, qp.e, qp.G, qp.gl.copy(), qp.gu.copy(), qp.l.copy(), qp.u.copy()
+    )
+
+
+def _level_kkt(
+    snapshots: list[tuple[StandardQP, Any, float]],
+    a: np.ndarray,
+    mu: np.ndarray,
+    costly: np.ndarray,
+) -> KKTResiduals:
+    worst = np.zeros(4)
+    for qp, res, beta in snapshots:
+        z = np.concatenate([a, mu, [beta], np.abs(mu[costly])])
+        r = kkt_residuals(qp, z, res.y, res.y_in, res.nu)
+        worst = np.maximum(worst, np.array(r))
+    return KKTResiduals(*(float(v) for v in worst))
