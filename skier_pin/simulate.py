@@ -57,6 +57,10 @@ class Reserves:
     coordinates: tuple[str, ...]
     strength: float = 10.0
     penalty: float = 1e3
+    fallback: bool = False
+    """False: reserves are part of every frame's criterion (OpenSim's reserves).
+    True: a frame is solved without them first and with them only if the muscles cannot
+    carry it, so they never replace force the muscles can give."""
 
 
 def study_reserves(model: SkierModel, strength: float = 1.0,
@@ -72,7 +76,8 @@ def study_reserves(model: SkierModel, strength: float = 1.0,
     reports every use (``Result.reserve``, ``metrics["reserve_peak"]``,
     ``summary["reserve_frames"]``).
     """
-    return Reserves(tuple(model.coordinate_names), strength=strength, penalty=penalty)
+    return Reserves(tuple(model.coordinate_names), strength=strength, penalty=penalty,
+                    fallback=True)
 
 
 STUDY_STRENGTH = 4.0
@@ -296,12 +301,13 @@ class FrameSolver:
         # Reserves are a fallback: a frame is first solved without them (so that the
         # criterion can never trade muscle activity for reserve force), and only a frame
         # the muscles cannot carry is solved again with them.
-        n_plain = len(self.dyn.free_names)
-        self.recruiter = rc.Recruiter(self.criterion, n=model.n_muscles, k=nv, m=n_plain,
+        self._always = bool(self.reserve_names) and not reserves.fallback
+        n_first = len(self.free_names) if self._always else len(self.dyn.free_names)
+        self.recruiter = rc.Recruiter(self.criterion, n=model.n_muscles, k=nv, m=n_first,
                                       solver=solver)
         self.recruiter_reserves = (
             rc.Recruiter(self.criterion, n=model.n_muscles, k=nv, m=len(self.free_names),
-                         solver=solver) if self.reserve_names else None)
+                         solver=solver) if self.reserve_names and not self._always else None)
         self.solver_name = solver
         self.reactions = reactions
         pm = model.model
@@ -355,26 +361,36 @@ class FrameSolver:
         A = moment_arm.T * (fmax * lin.H)[None, :]
         b = eq.tau - moment_arm.T @ (fmax * lin.f0)
         nres = self._reserve_cols.shape[1]
+        with_reserves = {
+            "B": np.concatenate([eq.B, self._reserve_cols], axis=1),
+            "free_lower": np.concatenate([eq.free_lower, np.full(nres, -np.inf)]),
+            "free_upper": np.concatenate([eq.free_upper, np.full(nres, np.inf)]),
+            "free_cost": np.concatenate([np.zeros(len(eq.free_lower)),
+                                         np.full(nres, self.reserves.penalty if nres else 0.0)]),
+        }
         t0 = _time.perf_counter()
+        lam_extra = None
         try:
-            sol = self.recruiter.solve(A, b, lower=self.activation_min, upper=1.0,
-                                       weights=self.weights, B=eq.B, free_lower=eq.free_lower,
-                                       free_upper=eq.free_upper, row_names=sk.coordinate_names)
-            B = np.concatenate([eq.B, np.zeros_like(self._reserve_cols)], axis=1)
-            lam_extra = np.zeros(nres)
+            if self._always:
+                B = with_reserves["B"]
+                sol = self.recruiter.solve(A, b, lower=self.activation_min, upper=1.0,
+                                           weights=self.weights, row_names=sk.coordinate_names,
+                                           **with_reserves)
+            else:
+                sol = self.recruiter.solve(A, b, lower=self.activation_min, upper=1.0,
+                                           weights=self.weights, B=eq.B,
+                                           free_lower=eq.free_lower, free_upper=eq.free_upper,
+                                           row_names=sk.coordinate_names)
+                B = np.concatenate([eq.B, np.zeros_like(self._reserve_cols)], axis=1)
+                lam_extra = np.zeros(nres)
         except rc.RecruitmentError as exc:
             if self.recruiter_reserves is None:
                 raise FrameFailure(f"frame {k} (t = {trial.time[k]:.4f} s): {exc}") from exc
-            B = np.concatenate([eq.B, self._reserve_cols], axis=1)
-            free_lower = np.concatenate([eq.free_lower, np.full(nres, -np.inf)])
-            free_upper = np.concatenate([eq.free_upper, np.full(nres, np.inf)])
-            free_cost = np.concatenate([np.zeros(len(eq.free_lower)),
-                                        np.full(nres, self.reserves.penalty)])
+            B = with_reserves["B"]
             try:
                 sol = self.recruiter_reserves.solve(
-                    A, b, lower=self.activation_min, upper=1.0, weights=self.weights, B=B,
-                    free_lower=free_lower, free_upper=free_upper, free_cost=free_cost,
-                    row_names=sk.coordinate_names)
+                    A, b, lower=self.activation_min, upper=1.0, weights=self.weights,
+                    row_names=sk.coordinate_names, **with_reserves)
             except rc.RecruitmentError as exc2:
                 raise FrameFailure(f"frame {k} (t = {trial.time[k]:.4f} s): {exc2}") from exc2
             lam_extra = None
