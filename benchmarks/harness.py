@@ -112,7 +112,10 @@ def bench_stages(model, trial, repeats: int) -> dict[str, dict[str, float]]:
     out: dict[str, dict[str, float]] = {}
     frames = list(range(trial.n_frames))
     cp, pm = model.couplings, model.model
-    fs = FrameSolver(model, "hill", rc.Polynomial(2), reactions=False)
+    from skier_pin.simulate import STUDY_STRENGTH, study_reserves
+
+    study = {"strength": STUDY_STRENGTH, "reserves": study_reserves(model), "reactions": False}
+    fs = FrameSolver(model, "hill", rc.Polynomial(2), **study)
     data = fs.dyn.data
 
     def geometry(k):
@@ -142,24 +145,31 @@ def bench_stages(model, trial, repeats: int) -> dict[str, dict[str, float]]:
     # recruitment problems of the real cycle (Hill), built once
     problems = [_problem(fs, trial, k) for k in frames]
     for label, crit in crits.items():
-        rec = rc.Recruiter(crit, n=model.n_muscles, k=model.nv, m=problems[0]["B"].shape[1])
+        rec = rc.Recruiter(crit, n=model.n_muscles, k=model.nv, m=problems[0]["B"].shape[1],
+                           raise_on_infeasible=False)
         w = rc.decomposition_weights(model.parameters.F_max, model.muscle_groups,
                                      getattr(crit, "p", None) or float("inf"))
+        # frames the muscles carry without reserves (the others need the fallback solve)
+        ok = [k for k in frames if rec.solve(weights=w, **problems[k]).status in
+              ("optimal", "inaccurate")]
         out[label] = _stats(_time_frames(
-            lambda k, rec=rec, w=w: rec.solve(weights=w, **problems[k]), frames, repeats))
+            lambda k, rec=rec, w=w: rec.solve(weights=w, **problems[k]), ok or frames,
+            repeats))
+        out[label]["frames_timed"] = len(ok)
     naive = _naive_solver()
     if naive is not None:
         w2 = rc.decomposition_weights(model.parameters.F_max, model.muscle_groups, 2.0)
         try:
             out["solve_p2_naive_qpsolvers"] = _stats(_time_frames(
                 lambda k: rc.solve(criterion=rc.Polynomial(2), weights=w2, solver=naive,
-                                   **problems[k]), frames, max(1, repeats // 2)))
+                                   raise_on_infeasible=False, **problems[k]), frames,
+                max(1, repeats // 2)))
         except Exception as exc:  # report, do not hide: the baseline is optional
             out["solve_p2_naive_qpsolvers"] = {"error": str(exc)}
     for label, crit, mm in (("frame_p2_hill", rc.Polynomial(2), "hill"),
                             ("frame_minmax_hill", rc.MinMax(), "hill"),
                             ("frame_p2_constant", rc.Polynomial(2), "constant")):
-        fsk = FrameSolver(model, mm, crit, reactions=False)
+        fsk = FrameSolver(model, mm, crit, **study)
         out[label] = _stats(_time_frames(lambda k, fsk=fsk: fsk.solve_frame(trial, k), frames,
                                          max(1, repeats // 2)))
     return out
@@ -176,29 +186,10 @@ def _naive_solver() -> str | None:
 
 
 def _problem(fs, trial, k) -> dict[str, Any]:
-    """The recruitment inputs of frame k (same construction as FrameSolver.solve_frame)."""
-    import pinocchio as pin
-
-    sk, pm, data = fs.model, fs._pm, fs.dyn.data
-    cp = sk.couplings
-    q, v, a = trial.q[k], trial.v[k], trial.a[k]
-    qf, vf = cp.expand_q(q), cp.expand_v(q, v)
-    pin.computeJointJacobians(pm, data, qf)
-    st = sk.paths.compute(data, qf, vf, kinematics_done=True)
-    g = cp.jacobian(q)
-    r = -np.asarray(st.dldq @ g)
-    lin = fs.muscles.linearize(st.length, st.speed)
-    forces = {}
-    for s, fid in enumerate(fs.tip_frames):
-        pin.updateFramePlacement(pm, data, fid)
-        axial = 0.0 if trial.pole_force is None else trial.pole_force[k, s]
-        forces[pm.frames[fid].name] = -axial * data.oMf[fid].rotation[:, 0]
-    active = None if trial.contact_active is None else trial.contact_active[k]
-    eq = fs.dyn.equations(q, v, a, forces, active, kinematics_done=True, g=g)
-    fmax = fs.params.F_max
-    return {"A": r.T * (fmax * lin.H)[None, :], "b": eq.tau - r.T @ (fmax * lin.f0),
-            "B": eq.B, "free_lower": eq.free_lower, "free_upper": eq.free_upper,
-            "lower": 0.0, "upper": 1.0}
+    """The recruitment inputs of frame k, exactly as FrameSolver builds them."""
+    p = fs.frame_problem(trial, k)
+    return {"A": p.A, "b": p.b, "B": p.eq.B, "free_lower": p.eq.free_lower,
+            "free_upper": p.eq.free_upper, "lower": 0.0, "upper": 1.0}
 
 
 def bench_mujoco(model, trial, repeats: int) -> dict[str, Any] | None:
@@ -234,9 +225,10 @@ def bench_mujoco(model, trial, repeats: int) -> dict[str, Any] | None:
 def bench_cycles(model, repeats: int = 1) -> dict[str, float]:
     import recruitment as rc
     from skier_pin import motion
-    from skier_pin.simulate import FrameSolver, simulate
+    from skier_pin.simulate import STUDY_STRENGTH, FrameSolver, simulate, study_reserves
 
-    fs = FrameSolver(model, "hill", rc.MinMax(), reactions=False)
+    fs = FrameSolver(model, "hill", rc.MinMax(), reactions=False, strength=STUDY_STRENGTH,
+                     reserves=study_reserves(model))
     out = {}
     total = 0.0
     for style in STYLES:
@@ -256,12 +248,13 @@ def bench_cycles(model, repeats: int = 1) -> dict[str, float]:
 
 def bench_scaling(model, trial, ks=(1, 2, 4), tiles=(1, 4, 16)) -> dict[str, Any]:
     import recruitment as rc
-    from skier_pin.simulate import FrameSolver, simulate
+    from skier_pin.simulate import STUDY_STRENGTH, FrameSolver, simulate, study_reserves
 
     out: dict[str, Any] = {"elements": [], "frames": []}
+    study = {"strength": STUDY_STRENGTH, "reserves": study_reserves(model), "reactions": False}
     for k in ks:
         mk = split_elements(model, k)
-        fs = FrameSolver(mk, "hill", rc.Polynomial(2), reactions=False)
+        fs = FrameSolver(mk, "hill", rc.Polynomial(2), **study)
         simulate(mk, trial.frames(slice(0, 2)), solver_state=fs, metrics=False, progress=False,
                  reactions=False)
         t = time.perf_counter()
@@ -269,7 +262,7 @@ def bench_scaling(model, trial, ks=(1, 2, 4), tiles=(1, 4, 16)) -> dict[str, Any
         dt = time.perf_counter() - t
         out["elements"].append({"k": k, "n_elements": mk.n_muscles, "wall_s": dt,
                                 "per_frame_ms": dt / trial.n_frames * 1e3})
-    fs = FrameSolver(model, "hill", rc.Polynomial(2), reactions=False)
+    fs = FrameSolver(model, "hill", rc.Polynomial(2), **study)
     for tile in tiles:
         tr = trial.tiled(tile)
         t = time.perf_counter()

@@ -26,7 +26,7 @@ import sys
 import time as _time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -44,6 +44,19 @@ WEIGHTINGS = ("decomposition", "element")
 SOLVED = ("optimal", "inaccurate")
 EQUATION_TOLERANCE = 1e-6
 """Largest accepted equality residual [N·m] / [N] of a solved frame."""
+
+
+class FrameProblem(NamedTuple):
+    """One frame's recruitment inputs and the states they came from."""
+
+    A: np.ndarray
+    b: np.ndarray
+    eq: Any
+    path_state: Any
+    muscle_state: Any
+    forces: dict[str, Any]
+    pole_world: np.ndarray
+    tip_velocity: np.ndarray
 
 
 @dataclass(frozen=True)
@@ -330,7 +343,12 @@ class FrameSolver:
                     rec.reset()
             return self._solve_frame(trial, k)
 
-    def _solve_frame(self, trial: Trial, k: int) -> dict[str, Any]:
+    def frame_problem(self, trial: Trial, k: int) -> FrameProblem:
+        """Kinematics, geometry, muscle linearization and equations of frame ``k``.
+
+        The recruitment problem is ``A a + eq.B lam = b`` (rows: coordinates, columns:
+        elements); the benchmark harness times the solve on exactly these problems.
+        """
         sk, pm, data = self.model, self._pm, self.dyn.data
         cp = sk.couplings
         q, v, a = trial.q[k], trial.v[k], trial.a[k]
@@ -360,6 +378,13 @@ class FrameSolver:
         # rows: coordinates; columns: elements (moment_arm is elements x coordinates)
         A = moment_arm.T * (fmax * lin.H)[None, :]
         b = eq.tau - moment_arm.T @ (fmax * lin.f0)
+        return FrameProblem(A, b, eq, st, lin, forces, pole_world, tip_vel)
+
+    def _solve_frame(self, trial: Trial, k: int) -> dict[str, Any]:
+        sk = self.model
+        q, v, a = trial.q[k], trial.v[k], trial.a[k]
+        A, b, eq, st, lin, forces, pole_world, tip_vel = self.frame_problem(trial, k)
+        fmax = self.params.F_max
         nres = self._reserve_cols.shape[1]
         with_reserves = {
             "B": np.concatenate([eq.B, self._reserve_cols], axis=1),
