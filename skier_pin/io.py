@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
+from typing import Any
+
+import numpy as np
 
 
 def write_atomic(path: str | os.PathLike[str], text: str) -> Path:
@@ -32,3 +36,20 @@ def write_atomic_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
         if tmp.exists():
             tmp.unlink()
     return path
+
+
+def jsonable(x: Any) -> Any:
+    """Plain JSON values of nested numpy data; non-finite floats become null."""
+    if isinstance(x, dict):
+        return {str(k): jsonable(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [jsonable(v) for v in x]
+    if isinstance(x, np.ndarray):
+        return jsonable(x.tolist())
+    if isinstance(x, (bool, np.bool_)):
+        return bool(x)
+    if isinstance(x, (np.integer,)):
+        return int(x)
+    if isinstance(x, (float, np.floating)):
+        return float(x) if math.isfinite(x) else None
+    return x

@@ -34,6 +34,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .analysis import LOAD_SHARING_GROUPS, group_curves, metabolic_power, poling_phase
+from .io import jsonable as _jsonable
 from .io import write_atomic, write_atomic_bytes
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -848,22 +849,6 @@ def _csv_value(v: Any) -> str:
     if isinstance(v, (float, np.floating)):
         return repr(float(v))
     return str(v)
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (bool, np.bool_)):
-        return bool(x)
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    if isinstance(x, (float, np.floating)):
-        return float(x) if math.isfinite(x) else None
-    return x
 
 
 def _row_key(row: dict[str, Any]) -> str:

@@ -35,6 +35,7 @@ import recruitment as rc
 
 from .dynamics import ContactSpec, InverseDynamics
 from .errors import FrameFailure, SkierPinError, UnknownNameError
+from .io import jsonable as _jsonable
 from .io import write_atomic
 from .model import SkierModel
 from .muscles import MuscleParameters, get_muscle_model
@@ -220,20 +221,6 @@ class Result:
         files["summary.json"] = write_atomic(
             out / "summary.json", json.dumps(_jsonable(self.summary()), indent=1) + "\n")
         return files
-
-
-def _jsonable(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {str(k): _jsonable(v) for k, v in x.items()}
-    if isinstance(x, (list, tuple)):
-        return [_jsonable(v) for v in x]
-    if isinstance(x, np.ndarray):
-        return _jsonable(x.tolist())
-    if isinstance(x, (np.floating, float)):
-        return None if not np.isfinite(x) else float(x)
-    if isinstance(x, (np.integer,)):
-        return int(x)
-    return x
 
 
 def criterion_from_name(name: str, power: float = 2.0, aux: float = 1e-2) -> Any:
