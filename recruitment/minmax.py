@@ -72,6 +72,10 @@ _ids = itertools.count(1)
 _BAND = 0.0  # fixed activations are exact unless a level fails (then 1e-9, 1e-7)
 _MAX_BAND = 1e-7
 _TAIL = 1e-6  # last level: β* within this fraction of the first level of the lower bounds
+import os
+_REUSE_XOR = int(os.environ.get('XOR','0'))
+import os as _os
+_CONTINUATION_KKT = float(_os.environ.get("CKKT", "1e-6"))
 _DUAL_CERTIFICATE = 1e-7  # multiplier above which a tight row is certainly tight in every optimum
 
 
@@ -81,6 +85,10 @@ class MinMaxState:
 
     level1_basis: Any = None
     lp_count: list[int] = field(default_factory=list)  # LPs per frame (statistics)
+    #: per LP of the previous frame: (elements determined before it, its optimal basis)
+    lp_bases: list[tuple[np.ndarray, Any]] = field(default_factory=list)
+    reused_bases: int = 0  # statistics: LPs started from the previous frame's basis
+    continuation_fallbacks: int = 0  # statistics: frames the continuation handed back to LPs
 
 
 def _fail(n: int, m: int, z: np.ndarray, status: str, it: int, sit: int, msg: str) -> Outcome:
@@ -124,12 +132,18 @@ def solve_minmax_strict(
     state: MinMaxState | None = None,
     *,
     tol: float = 1e-8,
+    method: str = "continuation",
 ) -> Outcome:
     """Lexicographic (strict) min/max by iterated LPs (see the module docstring).
 
     Args:
         tol: activity tolerance on ``β* − w_i a_i`` (weighted-activation units) deciding
             "tight"; must exceed the LP solver's feasibility tolerance.
+        method: ``"continuation"`` (default): the first level by LP, then all further levels
+            by one compiled continuation in β from that vertex
+            (:mod:`recruitment._homotopy`), falling back to the LP levels if it fails;
+            ``"lp"``: one LP per level (the reference the continuation is tested against).
+            Problems with costly free variables always use ``"lp"``.
 
     Returns:
         Outcome with ``levels`` the distinct β* (strictly decreasing), ``iterations`` the number
@@ -199,10 +213,19 @@ def solve_minmax_strict(
         solver_iters += res.iterations
         return res
 
+    previous = state.lp_bases if use_basis else []
+    bases: list[tuple[np.ndarray, Any]] = []
     while not determined.all():
         R = ~determined
-        if use_basis and not betas and state.level1_basis is not None:
+        j = len(betas)
+        if j < len(previous) and np.count_nonzero(previous[j][0] != determined) <= _REUSE_XOR:
+            # Same elements fixed as at this LP of the previous frame: its optimal basis is
+            # a few pivots from this one (the structure of the levels moves slowly in time).
+            backend.set_basis(previous[j][1])  # type: ignore[attr-defined]
+            state.reused_bases += 1
+        elif use_basis and not betas and state.level1_basis is not None:
             backend.set_basis(state.level1_basis)  # type: ignore[attr-defined]
+        before = determined.copy()
         res = run()
         while res.status != "optimal" and betas and band < _MAX_BAND:
             # The values fixed so far satisfy the equations only to the LP tolerance; deep in
@@ -217,8 +240,18 @@ def solve_minmax_strict(
         if res.status != "optimal":
             msg = f"min/max LP {lps} (after {len(betas)} levels) not solved ({res.status})"
             return _fail(n, m, res.z, res.status if not betas else "error", lps, solver_iters, msg)
-        if use_basis and not betas:
-            state.level1_basis = backend.get_basis()  # type: ignore[attr-defined]
+        if use_basis:
+            basis = backend.get_basis()  # type: ignore[attr-defined]
+            bases.append((before, basis))
+            if not betas:
+                state.level1_basis = basis
+        if not betas and method == "continuation" and mc == 0:
+            out = _continuation(sp, qp, backend, res, determined, undetermined, solver_iters)
+            if out is not None:
+                state.lp_count.append(lps)
+                state.lp_bases = bases
+                return out
+            state.continuation_fallbacks += 1
         z = res.z
         beta = float(z[ib]) + 0.0  # + 0.0: no "-0.0" levels
         snapshots.append((_copy_qp(qp), res, beta))
@@ -269,6 +302,7 @@ def solve_minmax_strict(
         a = value.copy()
     kkt = _level_kkt(snapshots, a, mu, costly)
     state.lp_count.append(lps)
+    state.lp_bases = bases
     levels: list[float] = []
     for beta in betas:  # consecutive LPs with the same optimum are one level
         if not levels or abs(beta - levels[-1]) > 10.0 * tol:
@@ -297,6 +331,103 @@ def solve_minmax_strict(
         tuple(int(i) for i in undetermined),
         msg,
         kkt_checked=band == 0.0,
+    )
+
+
+def _continuation(
+    sp: ScaledProblem,
+    qp: StandardQP,
+    backend: Backend,
+    res: Any,
+    determined: np.ndarray,
+    undetermined: np.ndarray,
+    solver_iters: int,
+) -> Outcome | None:
+    """All levels after the first LP's vertex by :func:`minmax_continuation`; None if it fails.
+
+    The continuation decides the levels and who is fixed where; the activations are then
+    set exactly (``β_e / w_i``, lower bounds at the last level) and, as on the LP path, a
+    final LP gives the free variables for them. The level certificates are checked at that
+    final point (:func:`certificate_residuals`). ``qp`` is restored if anything fails, so the
+    caller can go on with the LP levels.
+    """
+    from ._homotopy import OK, certificate_residuals, minmax_continuation
+
+    p = sp.original
+    n, m, k = p.n, p.m, p.k
+    nx = n + m
+    ia, ib = np.arange(n), n + m
+    M = np.ascontiguousarray(sp.E) if k else np.zeros((0, nx))
+    b = np.ascontiguousarray(sp.b, dtype=float)
+    w = np.ascontiguousarray(p.weights, dtype=float)
+    lo0 = np.array(qp.l[:nx], dtype=float)
+    up0 = np.array(qp.u[:nx], dtype=float)
+    lo, up = lo0.copy(), up0.copy()  # the kernel fixes bounds in these
+    x = np.clip(res.z[:nx], lo, up)
+    levels = np.zeros(n + 1)
+    fixed_at = np.full(n, -1, dtype=np.int64)
+    cert_rho = np.zeros((n + 1, k))
+    cert_c = np.zeros(n + 1)
+    kkt = np.zeros(4)
+    status, n_cert, pivots = minmax_continuation(
+        M, b, lo, up, w, ~determined, x, float(res.z[ib]), 1e-8, 20 * (nx + k),
+        levels, fixed_at, cert_rho, cert_c, kkt)
+    if status != OK or kkt[1] > 1e-7 or kkt[2] > 1e-7:
+        return None
+    # exact activations: the level value, or the lower bound at the last (floor) level
+    a = lo0[:n].copy()
+    by_level = fixed_at >= 0
+    lvl = fixed_at[by_level]
+    a[by_level] = np.where(cert_c[lvl] != 0.0, levels[lvl] / w[by_level], lo0[:n][by_level])
+    a = np.clip(a, p.lower, p.upper)
+    mu = x[n:].copy()
+    iters = solver_iters + int(pivots)
+    if m:
+        saved = (qp.g.copy(), qp.l.copy(), qp.u.copy(), qp.gu.copy())
+        qp.g[ib] = 0.0
+        qp.l[ib], qp.u[ib] = 0.0, 0.0
+        qp.gu[ia] = np.inf
+        band = 0.0
+        while True:
+            qp.l[ia] = np.maximum(a - band, p.lower)
+            qp.u[ia] = np.minimum(a + band, p.upper)
+            fin = backend.solve(qp)
+            iters += fin.iterations
+            if fin.status == "optimal" or band >= _MAX_BAND:
+                break
+            band = 1e-9 if band == 0.0 else 100.0 * band
+        if fin.status != "optimal":
+            qp.g[:], qp.l[:], qp.u[:], qp.gu[:] = saved
+            return None
+        a = np.clip(fin.z[:n], qp.l[ia], qp.u[ia])
+        mu = fin.z[n:nx].copy()
+    certificate_residuals(M, b, np.concatenate([a, mu]), lo0, up0, w, levels, fixed_at,
+                          cert_rho, cert_c, n_cert, kkt)
+    if kkt[1] > 1e-7 or kkt[2] > 1e-7 or kkt[3] > _CONTINUATION_KKT:
+        if m:
+            qp.g[:], qp.l[:], qp.u[:], qp.gu[:] = saved
+        return None
+    distinct: list[float] = []
+    for beta in levels[:n_cert]:  # zero-step certificates at the same β are one level
+        beta = float(beta) + 0.0
+        if not distinct or abs(beta - distinct[-1]) > 1e-7:
+            distinct.append(beta)
+    notes = []
+    if undetermined.size:
+        notes.append(
+            f"{undetermined.size} element(s) with a zero column of A are undetermined by the "
+            f"equations and were set to their lower bound: {undetermined[:20].tolist()}"
+        )
+    return Outcome(
+        a,
+        mu,
+        "optimal",
+        1 + int(n_cert),
+        iters,
+        KKTResiduals(*(float(v) for v in kkt)),
+        tuple(distinct),
+        tuple(int(i) for i in undetermined),
+        "; ".join(notes),
     )
 
 

@@ -43,6 +43,9 @@ class Recruiter:
         max_iter: maximal Newton steps per frame.
         floor: Newton curvature safeguard at ``a → 0``.
         minmax_tol: strict MinMax activity tolerance (weighted-activation units).
+        minmax_method: strict MinMax levels by ``"continuation"`` (default, compiled, falls
+            back to LPs if it fails) or ``"lp"`` (one HiGHS LP per level, the reference); see
+            :func:`recruitment.minmax.solve_minmax_strict`.
         solver_options: passed to the backend (e.g. ``{"eps_abs": 1e-9}`` for proxsuite).
 
     What is kept between frames: the backend (proxsuite dense QP after ``init``, updated in
@@ -66,6 +69,7 @@ class Recruiter:
         max_iter: int = 100,
         floor: float = 1e-12,
         minmax_tol: float = 1e-8,
+        minmax_method: str = "continuation",
         solver_options: Mapping[str, Any] | None = None,
     ) -> None:
         self._lp = is_lp(criterion)  # also validates the criterion's type
@@ -80,6 +84,10 @@ class Recruiter:
         self.raise_on_infeasible = raise_on_infeasible
         self.warm_start = warm_start
         self.tol, self.max_iter, self.floor, self.minmax_tol = tol, max_iter, floor, minmax_tol
+        if minmax_method not in ("continuation", "lp"):
+            raise ValueError(
+                f"minmax_method must be 'continuation' or 'lp'; got {minmax_method!r}")
+        self.minmax_method = minmax_method
         self._previous: tuple[np.ndarray, np.ndarray] | None = None  # (a, λ)
         self._minmax = MinMaxState()
 
@@ -243,7 +251,8 @@ class Recruiter:
             return solve_minmax_aux(sp, be, c.aux)
         if not self.warm_start:
             self._minmax.level1_basis = None
-        return solve_minmax_strict(sp, be, self._minmax, tol=self.minmax_tol)
+        return solve_minmax_strict(sp, be, self._minmax, tol=self.minmax_tol,
+                                   method=self.minmax_method)
 
     def _objective(self, p: Problem, a: np.ndarray, lam: np.ndarray) -> float:
         c = self.criterion
