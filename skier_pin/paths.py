@@ -16,21 +16,33 @@ with u the unit vectors of the straight segments and J_i the point's translation
 Jacobian (world frame). For a world point x on the body of joint j,
 ``J_x = J_lin - [x]x J_ang`` over the joints supporting j, so
 ``c . J_x = [c ; x x c] . J`` with Pinocchio's world-frame joint Jacobian ``J``.
-Contributions are summed per (element, joint) pair, multiplied by the joint's column
-support mask and summed per element with sparse matrices built once at load time.
+Contributions are summed per (element, joint) pair and dotted with the Jacobian columns
+that support the pair's joint.
+
+Two implementations compute the same :class:`PathState`: the compiled kernel of
+:mod:`skier_pin._geometry_kernel` (default, ``backend="numba"``) and the vectorized numpy
+code here (``backend="numpy"``), the straightforward reference the kernel is tested
+against; the numpy path sums the pairs with sparse matrices and masks the dense
+``pair x nv`` product with the joints' column supports.
 """
 
 from __future__ import annotations
 
+import ctypes
+import weakref
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 import scipy.sparse as sp
 
+from ._geometry_kernel import SLOT_SITE, SLOT_T0, SLOT_T1, PathTables, path_geometry
 from .errors import ModelFileError, UnknownNameError
 from .wrapping import wrap
+
+Backend = Literal["numba", "numpy"]
+BACKENDS: tuple[str, ...] = ("numba", "numpy")
 
 
 class PathState(NamedTuple):
@@ -191,6 +203,36 @@ class MusclePaths:
                     jm = model.joints[s]
                     support[j, jm.idx_v: jm.idx_v + jm.nv] = 1.0
         self._pair_mask = support[self.pair_joint]
+        self._tables = self._kernel_tables(slots, pair_of_slot, support)
+        # id(data) -> (weak reference, zero-copy placement rows or None): see _placements
+        self._placement_views: dict[int, tuple[weakref.ref, np.ndarray | None]] = {}
+
+    def _kernel_tables(self, slots: list[_Slot], pair_of_slot: np.ndarray,
+                       support: np.ndarray) -> PathTables:
+        """The constant arrays of the compiled kernel, contiguous and of fixed dtypes."""
+        kind_code = {"site": SLOT_SITE, "t0": SLOT_T0, "t1": SLOT_T1}
+        cols = [np.flatnonzero(row) for row in support]
+        ptr = np.concatenate([[0], np.cumsum([len(c) for c in cols])])
+
+        def i64(a) -> np.ndarray:
+            return np.ascontiguousarray(a, dtype=np.int64)
+
+        def f64(a, shape) -> np.ndarray:
+            return np.ascontiguousarray(np.asarray(a, dtype=np.float64).reshape(shape))
+
+        return PathTables(
+            slot_joint=i64(self.slot_joint), slot_muscle=i64(self.slot_muscle),
+            slot_kind=i64([kind_code[s.kind] for s in slots]),
+            slot_pos=f64(self.slot_pos, (-1, 3)), slot_pair=i64(pair_of_slot),
+            w_prev=i64(self.w_prev), w_next=i64(self.w_next), w_t0=i64(self.t0_idx),
+            w_joint=i64(self.w_joint), w_center=f64(self.w_center, (-1, 3)),
+            w_rot=f64(self.w_rot, (-1, 3, 3)), w_radius=f64(self.w_radius, (-1,)),
+            w_kind=i64(self.w_kind), w_has_side=np.ascontiguousarray(self.w_has_side, bool),
+            w_side_joint=i64(self.w_side_joint), w_side_pos=f64(self.w_side_pos, (-1, 3)),
+            w_muscle=i64(self.w_muscle), pair_muscle=i64(self.pair_muscle),
+            pair_joint=i64(self.pair_joint), joint_col_ptr=i64(ptr),
+            joint_cols=i64(np.concatenate(cols)),
+        )
 
     # ------------------------------------------------------------------ kinematics
     @staticmethod
@@ -199,19 +241,61 @@ class MusclePaths:
         h = np.array([m.homogeneous for m in data.oMi])
         return h[:, :3, :3], h[:, :3, 3]
 
+    def _placements(self, data: pin.Data) -> np.ndarray:
+        """``data.oMi`` as (njoints, 12) rows (rotation column-major, then translation).
+
+        Copying the placements out of Pinocchio costs about 0.2 ms per frame (one Python
+        object per joint), as much as the whole kernel; so the rows are a read-only
+        zero-copy view of ``data.oMi``'s memory, built once per ``Data`` (while it
+        lives) after checking its layout, with a copy as the fallback.
+        """
+        key = id(data)
+        hit = self._placement_views.get(key)
+        if hit is None or hit[0]() is not data:
+            views = self._placement_views
+            # the entry goes with its Data (whose id may then be reused)
+            ref = weakref.ref(data, lambda _: views.pop(key, None))
+            hit = (ref, _placement_view(data, self.model.njoints))
+            views[key] = hit
+        return hit[1] if hit[1] is not None else _placement_copy(data)
+
     def compute(self, data: pin.Data, q_full: np.ndarray, v_full: np.ndarray | None = None,
-                jacobian: bool = True, kinematics_done: bool = False) -> PathState:
+                jacobian: bool = True, kinematics_done: bool = False,
+                backend: Backend = "numba") -> PathState:
         """Lengths (and dL/dq, speeds) at ``q_full``.
 
         Runs ``pin.computeJointJacobians`` (which includes forward kinematics) unless
         ``kinematics_done`` says the caller already did so for this configuration.
+        ``dldq`` is computed if ``jacobian`` or a velocity is given. ``backend``: the
+        compiled kernel (``"numba"``) or the numpy reference (``"numpy"``).
         """
-        model = self.model
+        if backend not in BACKENDS:
+            raise ValueError(f"backend must be one of {BACKENDS}, got {backend!r}")
         if not kinematics_done:
             if jacobian or v_full is not None:
-                pin.computeJointJacobians(model, data, q_full)
+                pin.computeJointJacobians(self.model, data, q_full)
             else:
-                pin.forwardKinematics(model, data, q_full)
+                pin.forwardKinematics(self.model, data, q_full)
+        want_dldq = jacobian or v_full is not None
+        if backend == "numpy":
+            return self._compute_numpy(data, v_full, want_dldq)
+        return self._compute_kernel(data, v_full, want_dldq)
+
+    def _compute_kernel(self, data: pin.Data, v_full: np.ndarray | None,
+                        want_dldq: bool) -> PathState:
+        jt = data.J.T  # (nv, 6), C-contiguous for Pinocchio's column-major J
+        if not jt.flags.c_contiguous:
+            jt = np.ascontiguousarray(jt)
+        v = _EMPTY if v_full is None else np.ascontiguousarray(v_full, dtype=np.float64)
+        length, dldq, speed, pts, muscle, joint, coef, n = path_geometry(
+            self._tables, self.n_muscles, self._placements(data), jt, v, want_dldq,
+            v_full is not None)
+        return PathState(length, dldq if want_dldq else None,
+                         None if v_full is None else speed,
+                         pts[:n], muscle[:n], joint[:n], coef[:n])
+
+    def _compute_numpy(self, data: pin.Data, v_full: np.ndarray | None,
+                       want_dldq: bool) -> PathState:
         rot, trans = self.joint_placements(data)
         x = np.einsum("pij,pj->pi", rot[self.slot_joint], self.slot_pos) + trans[self.slot_joint]
         active = self._is_site.copy()
@@ -252,7 +336,7 @@ class MusclePaths:
         c[b] += u
         c[a] -= u
         dldq = speed = None
-        if jacobian or v_full is not None:
+        if want_dldq:
             w6 = np.concatenate([c, np.cross(x, c)], axis=1)
             wp = self._slot_to_pair @ w6
             rows = (wp @ data.J) * self._pair_mask
@@ -265,6 +349,49 @@ class MusclePaths:
     def muscle_points(self, state: PathState, muscle: int) -> np.ndarray:
         """World path points of one element (for drawing)."""
         return state.points[state.point_muscle == muscle]
+
+
+_EMPTY = np.zeros(0)
+_SE3_BYTES = 12 * 8  # Pinocchio's SE3: 3x3 rotation (column-major), then translation
+
+
+def _address(a: np.ndarray) -> int:
+    return a.__array_interface__["data"][0]
+
+
+def _placement_copy(data: pin.Data) -> np.ndarray:
+    """``data.oMi`` copied into (njoints, 12) rows (the kernel's layout)."""
+    h = np.array(data.oMi)
+    rows = np.concatenate([h[:, :3, :3].transpose(0, 2, 1).reshape(-1, 9), h[:, :3, 3]], 1)
+    rows.flags.writeable = False  # same numba signature as the view
+    return rows
+
+
+def _placement_view(data: pin.Data, njoints: int) -> np.ndarray | None:
+    """Zero-copy (njoints, 12) rows over ``data.oMi``, or None if it is not one block.
+
+    Pinocchio's Python bindings hand out the rotation and translation of each placement
+    as numpy views of the ``std::vector<SE3>`` inside ``data`` (no base object keeps
+    ``data`` alive, so neither does this view: the caller must). The view is only made
+    if every joint's rotation and translation sit where one contiguous block of SE3s
+    puts them and it reads the same values as a copy.
+    """
+    omi = data.oMi
+    if len(omi) != njoints:
+        return None
+    base = _address(omi[0].rotation)
+    for j in range(njoints):
+        rot, trans = omi[j].rotation, omi[j].translation
+        at = base + j * _SE3_BYTES
+        if (_address(rot) != at or rot.strides != (8, 24) or _address(trans) != at + 72
+                or trans.strides != (8,) or rot.dtype != np.float64):
+            return None
+    buf = (ctypes.c_double * (12 * njoints)).from_address(base)
+    view = np.frombuffer(buf, dtype=np.float64).reshape(njoints, 12)
+    view.flags.writeable = False
+    if not np.array_equal(view, _placement_copy(data), equal_nan=True):
+        return None
+    return view
 
 
 def _quat_to_mat(q) -> np.ndarray:
