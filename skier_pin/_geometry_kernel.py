@@ -17,7 +17,8 @@ placements, every wrap, straight-segment and arc lengths, the coefficients
     dL/dq[m, k] = sum over points i of element m of  [c_i ; x_i x c_i] . J[:, k]
 
 for the velocity columns ``k`` supporting the point's joint only, accumulated per
-(element, joint) pair, and the speeds ``dL/dq @ v``.
+(element, joint) pair, and the speeds ``dL/dq @ v`` (regrouped as the pairs' wrenches
+dotted with their joints' spatial velocities ``J_j v``).
 
 Units: positions and lengths in m, ``c_i`` dimensionless (difference of unit vectors),
 ``dL/dq`` in m/rad (revolute) or m/m (prismatic, root translation), speeds in m/s.
@@ -26,6 +27,13 @@ Layouts: joint placements are ``(njoints, 12)`` rows of Pinocchio's ``SE3`` memo
 the rotation column-major (``R[i, k] = row[i + 3 k]``) then the translation
 (``row[9:12]``); the joint Jacobian is passed transposed, ``(nv, 6)`` C-contiguous,
 rows ``(v_lin, omega)`` of Pinocchio's world-frame ``data.J``.
+
+Compilation: ``error_model="numpy"`` (a division by zero gives inf/NaN as in the numpy
+port instead of raising), ``cache=True`` (the first call of a fresh install compiles
+for some seconds; later processes load the machine code). Numba invalidates that cache
+only when *this* file changes: the constants imported from :mod:`skier_pin.wrapping`
+are frozen into it, so after changing them delete the cache (``__pycache__/
+_geometry_kernel.*.nbi/nbc``, or ``NUMBA_CACHE_DIR``).
 """
 
 from __future__ import annotations
@@ -59,7 +67,8 @@ _NAN = math.nan
 
 
 def _njit(func: Callable) -> Callable:
-    """``numba.njit(cache=True)``, or without the on-disk cache where none is writable.
+    """``numba.njit(cache=True, error_model="numpy")``, without the on-disk cache if
+    no cache location is writable.
 
     Numba caches next to the source, else in ``NUMBA_CACHE_DIR`` or the user cache
     directory; when none of them can be written (read-only install and home) it refuses
@@ -73,7 +82,7 @@ def _njit(func: Callable) -> Callable:
 
 
 class PathTables(NamedTuple):
-    """Constant per-model arrays of :func:`path_geometry` (contiguous, int64/float64).
+    """Constant per-model arrays of :func:`path_geometry` (contiguous; indices uint32).
 
     Slots are the path points of all elements in path order, element after element.
     """
@@ -192,34 +201,35 @@ def _wrap_circle(e0x: float, e0y: float, e1x: float, e1y: float, sdx: float, sdy
     tx = e0x + a * difx
     ty = e0y + a * dify
     miss = tx * tx + ty * ty > sqrad
-    # [no side site and the segment misses the circle: no wrap]
-    if miss and not use_side:
+    if not use_side:
+        # [no side site and the segment misses the circle: no wrap]
+        if miss:
+            return -1.0, 0.0, 0.0, 0.0, 0.0
+        return _circle_shorter(e0x, e0y, e1x, e1y, sq0, sq1, rad)
+    # [side site]: angle swept from e0 to e1 travelling through the side point; a missing
+    # segment wraps only if the side point lies outside the sector spanned by e0 and e1
+    ang_sum = _angle(sdx, sdy, e1x, e1y) + _angle(e0x, e0y, sdx, sdy)
+    if miss and abs(ang_sum - _angle(e0x, e0y, e1x, e1y)) < _MJPI:
         return -1.0, 0.0, 0.0, 0.0, 0.0
-    # [construct the two solutions]: tangent points (C + sgn P) / |e|^2, sgn = +1
-    # (solution 0) or -1 (solution 1); sgn*P is an exact negation, so C + (-P) is
-    # bitwise C - P
-    s0 = math.sqrt(sq0 - sqrad)
-    s1 = math.sqrt(sq1 - sqrad)
-    sol = (e0x * sqrad, e0y * sqrad, e1x * sqrad, e1y * sqrad,
-           (rad * e0y) * s0, -((rad * e0x) * s0), -((rad * e1y) * s1), (rad * e1x) * s1,
-           sq0, sq1)
-    if use_side:
-        # angle swept from e0 to e1 travelling through the side point; a missing segment
-        # wraps only if the side point lies outside the sector spanned by e0 and e1
-        ang_sum = _angle(sdx, sdy, e1x, e1y) + _angle(e0x, e0y, sdx, sdy)
-        if miss and abs(ang_sum - _angle(e0x, e0y, e1x, e1y)) < _MJPI:
-            return -1.0, 0.0, 0.0, 0.0, 0.0
-        # the solution is the direction of travel (1 iff ccw): only it is needed
-        t0x, t0y, t1x, t1y = _solution(sol, -1.0 if ang_sum > 0 else 1.0)
-        # [check for intersection]
-        if _is_intersect(e0x, e0y, e1x, e1y, t0x, t0y, t1x, t1y):
-            return -1.0, 0.0, 0.0, 0.0, 0.0
-        # swept angle minus the angles e0 -> t0 and t1 -> e1
-        arc = abs((ang_sum - _angle(e0x, e0y, t0x, t0y)) - _angle(t1x, t1y, e1x, e1y))
-        return arc * rad, t0x, t0y, t1x, t1y
+    # the solution is the direction of travel (solution 1 iff ccw); [check for
+    # intersection] of it
+    t0x, t0y, t1x, t1y = _solution(e0x, e0y, e1x, e1y, sq0, sq1, rad,
+                                   -1.0 if ang_sum > 0 else 1.0)
+    if _is_intersect(e0x, e0y, e1x, e1y, t0x, t0y, t1x, t1y):
+        return -1.0, 0.0, 0.0, 0.0, 0.0
+    # arc: swept angle minus the angles e0 -> t0 and t1 -> e1
+    arc = abs((ang_sum - _angle(e0x, e0y, t0x, t0y)) - _angle(t1x, t1y, e1x, e1y))
+    return arc * rad, t0x, t0y, t1x, t1y
+
+
+@_njit
+def _circle_shorter(e0x: float, e0y: float, e1x: float, e1y: float, sq0: float, sq1: float,
+                    rad: float) -> tuple[float, float, float, float, float]:
+    """``wrap_circle`` without side site: the solution with the shorter chord between
+    its tangent points whose straight pieces do not cross."""
     # [penalize for intersection]; [goodness: shorter chord between the tangent points]
-    a0x, a0y, a1x, a1y = _solution(sol, 1.0)
-    b0x, b0y, b1x, b1y = _solution(sol, -1.0)
+    a0x, a0y, a1x, a1y = _solution(e0x, e0y, e1x, e1y, sq0, sq1, rad, 1.0)
+    b0x, b0y, b1x, b1y = _solution(e0x, e0y, e1x, e1y, sq0, sq1, rad, -1.0)
     inter_a = _is_intersect(e0x, e0y, e1x, e1y, a0x, a0y, a1x, a1y)
     inter_b = _is_intersect(e0x, e0y, e1x, e1y, b0x, b0y, b1x, b1y)
     wx = a0x - a1x
@@ -236,6 +246,8 @@ def _wrap_circle(e0x: float, e0y: float, e1x: float, e1y: float, sdx: float, sdy
         t0x, t0y, t1x, t1y, inter = a0x, a0y, a1x, a1y, inter_a
     if inter:
         return -1.0, 0.0, 0.0, 0.0, 0.0
+    # arc: atan2 angle between the tangent points, in [0, pi]; switched to the reflex
+    # angle (as length_circle) only above 1e-6
     cross = t0y * t1x - t0x * t1y
     arc = math.atan2(abs(cross), (t0x * t1x + t0y * t1y) + 0.0)
     flip = (cross > 0 if pick else cross < 0) and arc > _ARC_FLIP_MIN
@@ -243,11 +255,20 @@ def _wrap_circle(e0x: float, e0y: float, e1x: float, e1y: float, sdx: float, sdy
 
 
 @_njit
-def _solution(sol: tuple, sgn: float) -> tuple[float, float, float, float]:
-    """Tangent points (t0x, t0y, t1x, t1y) of one solution of ``_wrap_circle``."""
-    c0, c1, c2, c3, p0, p1, p2, p3, sq0, sq1 = sol
-    return ((c0 + sgn * p0) / sq0, (c1 + sgn * p1) / sq0, (c2 + sgn * p2) / sq1,
-            (c3 + sgn * p3) / sq1)
+def _solution(e0x: float, e0y: float, e1x: float, e1y: float, sq0: float, sq1: float,
+              rad: float, sgn: float) -> tuple[float, float, float, float]:
+    """[construct the two solutions]: tangent points (t0x, t0y, t1x, t1y) of solution 0
+    (``sgn = +1``) or 1 (``sgn = -1``), ``(e |r|^2 + sgn P) / |e|^2``.
+
+    ``sgn * P`` is an exact negation, so ``C + (-P)`` is bitwise the numpy port's ``C - P``.
+    """
+    sqrad = rad * rad
+    s0 = math.sqrt(sq0 - sqrad)
+    s1 = math.sqrt(sq1 - sqrad)
+    return ((e0x * sqrad + sgn * ((rad * e0y) * s0)) / sq0,
+            (e0y * sqrad + sgn * -((rad * e0x) * s0)) / sq0,
+            (e1x * sqrad + sgn * -((rad * e1y) * s1)) / sq1,
+            (e1y * sqrad + sgn * ((rad * e1x) * s1)) / sq1)
 
 
 @_njit

@@ -207,6 +207,13 @@ class MusclePaths:
         # id(data) -> (weak reference, zero-copy placement rows or None): see _placements
         self._placement_views: dict[int, tuple[weakref.ref, np.ndarray | None]] = {}
 
+    def __getstate__(self) -> dict[str, Any]:
+        # the placement views point into live Data objects of this process (and hold
+        # weak references, which do not pickle): copies start without them
+        state = self.__dict__.copy()
+        state["_placement_views"] = {}
+        return state
+
     def _kernel_tables(self, slots: list[_Slot], pair_of_slot: np.ndarray,
                        support: np.ndarray) -> PathTables:
         """The constant arrays of the compiled kernel, contiguous and of fixed dtypes."""
@@ -214,24 +221,25 @@ class MusclePaths:
         cols = [np.flatnonzero(row) for row in support]
         ptr = np.concatenate([[0], np.cumsum([len(c) for c in cols])])
 
-        def i64(a) -> np.ndarray:
-            return np.ascontiguousarray(a, dtype=np.int64)
+        def idx(a) -> np.ndarray:
+            # unsigned: the compiled loops then need no negative-index wraparound
+            return np.ascontiguousarray(a, dtype=np.uint32)
 
         def f64(a, shape) -> np.ndarray:
             return np.ascontiguousarray(np.asarray(a, dtype=np.float64).reshape(shape))
 
         return PathTables(
-            slot_joint=i64(self.slot_joint), slot_muscle=i64(self.slot_muscle),
-            slot_kind=i64([kind_code[s.kind] for s in slots]),
-            slot_pos=f64(self.slot_pos, (-1, 3)), slot_pair=i64(pair_of_slot),
-            w_prev=i64(self.w_prev), w_next=i64(self.w_next), w_t0=i64(self.t0_idx),
-            w_joint=i64(self.w_joint), w_center=f64(self.w_center, (-1, 3)),
+            slot_joint=idx(self.slot_joint), slot_muscle=idx(self.slot_muscle),
+            slot_kind=idx([kind_code[s.kind] for s in slots]),
+            slot_pos=f64(self.slot_pos, (-1, 3)), slot_pair=idx(pair_of_slot),
+            w_prev=idx(self.w_prev), w_next=idx(self.w_next), w_t0=idx(self.t0_idx),
+            w_joint=idx(self.w_joint), w_center=f64(self.w_center, (-1, 3)),
             w_rot=f64(self.w_rot, (-1, 3, 3)), w_radius=f64(self.w_radius, (-1,)),
-            w_kind=i64(self.w_kind), w_has_side=np.ascontiguousarray(self.w_has_side, bool),
-            w_side_joint=i64(self.w_side_joint), w_side_pos=f64(self.w_side_pos, (-1, 3)),
-            w_muscle=i64(self.w_muscle), pair_muscle=i64(self.pair_muscle),
-            pair_joint=i64(self.pair_joint), joint_col_ptr=i64(ptr),
-            joint_cols=i64(np.concatenate(cols)),
+            w_kind=idx(self.w_kind), w_has_side=np.ascontiguousarray(self.w_has_side, bool),
+            w_side_joint=idx(self.w_side_joint), w_side_pos=f64(self.w_side_pos, (-1, 3)),
+            w_muscle=idx(self.w_muscle), pair_muscle=idx(self.pair_muscle),
+            pair_joint=idx(self.pair_joint), joint_col_ptr=idx(ptr),
+            joint_cols=idx(np.concatenate(cols)),
         )
 
     # ------------------------------------------------------------------ kinematics

@@ -10,6 +10,7 @@ frames of a shipped trial and, for the wrap alone, in every branch of ``mju_wrap
 from __future__ import annotations
 
 import os
+import pickle
 import subprocess
 import sys
 import textwrap
@@ -151,6 +152,16 @@ def test_fresh_data_objects(skier):
         got, ref = _both(skier.paths, data, qf, None)
         _assert_same_state(got, ref)
         del data
+
+
+def test_paths_pickle_after_use(skier):
+    """The per-Data placement cache (weak references) does not travel with a pickle."""
+    qf = skier.couplings.expand_q(skier.neutral())
+    ref = skier.paths.compute(skier.data, qf)
+    paths = pickle.loads(pickle.dumps(skier.paths))
+    got = paths.compute(skier.data, qf)
+    np.testing.assert_array_equal(got.length, ref.length)
+    np.testing.assert_array_equal(got.dldq, ref.dldq)
 
 
 # --------------------------------------------------------------------------------------
