@@ -295,9 +295,16 @@ class MusclePaths:
         if not jt.flags.c_contiguous:
             jt = np.ascontiguousarray(jt)
         v = _EMPTY if v_full is None else np.ascontiguousarray(v_full, dtype=np.float64)
+        placements = self._placements(data)
+        # the compiled loops do not check bounds: wrong sizes must not get that far
+        nv, nj = self.model.nv, self.model.njoints
+        if placements.shape != (nj, 12) or jt.shape != (nv, 6):
+            raise ValueError(f"data does not belong to this model ({len(data.oMi)} joints, "
+                             f"J {data.J.shape}; expected {nj} joints, nv = {nv})")
+        if v_full is not None and v.shape != (nv,):
+            raise ValueError(f"v_full must have shape ({nv},), got {v.shape}")
         length, dldq, speed, pts, muscle, joint, coef, n = path_geometry(
-            self._tables, self.n_muscles, self._placements(data), jt, v, want_dldq,
-            v_full is not None)
+            self._tables, self.n_muscles, placements, jt, v, want_dldq, v_full is not None)
         return PathState(length, dldq if want_dldq else None,
                          None if v_full is None else speed,
                          pts[:n], muscle[:n], joint[:n], coef[:n])

@@ -154,6 +154,17 @@ def test_fresh_data_objects(skier):
         del data
 
 
+def test_wrong_sizes_are_refused(skier):
+    """The compiled loops do not check bounds: mismatched inputs stop before them."""
+    qf = skier.couplings.expand_q(skier.neutral())
+    with pytest.raises(ValueError, match="v_full"):
+        skier.paths.compute(skier.data, qf, np.zeros(skier.model.nv - 1))
+    other = pin.Model()
+    other.addJoint(0, pin.JointModelFreeFlyer(), pin.SE3.Identity(), "root")
+    with pytest.raises(ValueError, match="does not belong"):
+        skier.paths.compute(other.createData(), qf, kinematics_done=True)
+
+
 def test_paths_pickle_after_use(skier):
     """The per-Data placement cache (weak references) does not travel with a pickle."""
     qf = skier.couplings.expand_q(skier.neutral())
