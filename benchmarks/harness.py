@@ -39,6 +39,12 @@ from typing import Any
 import numpy as np
 
 STYLES = ("straight_leg", "heel_lift", "knee_bend")
+_T0 = time.perf_counter()
+
+
+def progress(msg: str) -> None:
+    """One line on stderr with the elapsed time (the benchmark takes minutes)."""
+    print(f"[bench {time.perf_counter() - _T0:7.1f} s] {msg}", file=sys.stderr, flush=True)
 
 
 def _stats(samples: list[float]) -> dict[str, float]:
@@ -125,39 +131,58 @@ def bench_stages(model, trial, repeats: int) -> dict[str, dict[str, float]]:
         st = model.paths.compute(data, qf, vf, kinematics_done=True)
         return -np.asarray(st.dldq @ cp.jacobian(q)), st
 
+    progress(f"geometry ({len(frames)} frames x {repeats})")
     out["geometry"] = _stats(_time_frames(geometry, frames, repeats))
     states = [geometry(k)[1] for k in frames]
+
+    def geometry_numpy(k):
+        q, v = trial.q[k], trial.v[k]
+        qf, vf = cp.expand_q(q), cp.expand_v(q, v)
+        pin.computeJointJacobians(pm, data, qf)
+        st = model.paths.compute(data, qf, vf, kinematics_done=True, backend="numpy")
+        return -np.asarray(st.dldq @ cp.jacobian(q)), st
+
+    out["geometry_numpy_reference"] = _stats(_time_frames(geometry_numpy, frames, 1))
 
     def dynamics(k):
         return fs.dyn.equations(trial.q[k], trial.v[k], trial.a[k], None,
                                 None if trial.contact_active is None
                                 else trial.contact_active[k])
 
+    progress("inverse dynamics")
     out["inverse_dynamics"] = _stats(_time_frames(dynamics, frames, repeats))
     from skier_pin.muscles import get_muscle_model
 
+    progress("muscle linearization")
     for name in ("hill", "constant"):
         mm = get_muscle_model(name, fs.params)
         out[f"{name}_linearization"] = _stats(_time_frames(
             lambda k, mm=mm: mm.linearize(states[k].length, states[k].speed), frames, repeats))
-    crits = {"solve_p2": rc.Polynomial(2), "solve_p3": rc.Polynomial(3),
-             "solve_minmax": rc.MinMax(), "solve_minmax_aux": rc.MinMax(aux=1e-2)}
+    crits = {"solve_p2": (rc.Polynomial(2), {}), "solve_p3": (rc.Polynomial(3), {}),
+             "solve_minmax": (rc.MinMax(), {}),
+             "solve_minmax_lp_reference": (rc.MinMax(), {"minmax_method": "lp"}),
+             "solve_minmax_aux": (rc.MinMax(aux=1e-2), {})}
     # recruitment problems of the real cycle (Hill), built once
     problems = [_problem(fs, trial, k) for k in frames]
-    for label, crit in crits.items():
+    for label, (crit, opts) in crits.items():
+        progress(f"recruitment {label}")
         rec = rc.Recruiter(crit, n=model.n_muscles, k=model.nv, m=problems[0]["B"].shape[1],
-                           raise_on_infeasible=False)
+                           raise_on_infeasible=False, **opts)
         w = rc.decomposition_weights(model.parameters.F_max, model.muscle_groups,
                                      getattr(crit, "p", None) or float("inf"))
         # frames the muscles carry without reserves (the others need the fallback solve)
-        ok = [k for k in frames if rec.solve(weights=w, **problems[k]).status in
-              ("optimal", "inaccurate")]
+        first = {k: rec.solve(weights=w, **problems[k]) for k in frames}
+        ok = [k for k in frames if first[k].status in ("optimal", "inaccurate")]
+        reps = 1 if label.endswith("_reference") else repeats
         out[label] = _stats(_time_frames(
-            lambda k, rec=rec, w=w: rec.solve(weights=w, **problems[k]), ok or frames,
-            repeats))
+            lambda k, rec=rec, w=w: rec.solve(weights=w, **problems[k]), ok or frames, reps))
         out[label]["frames_timed"] = len(ok)
+        out[label]["inaccurate_frames"] = sum(first[k].status == "inaccurate" for k in frames)
+        if isinstance(crit, rc.MinMax) and crit.aux == 0.0:
+            out[label]["continuation_fallbacks"] = rec._minmax.continuation_fallbacks
     naive = _naive_solver()
     if naive is not None:
+        progress(f"naive baseline {naive}")
         w2 = rc.decomposition_weights(model.parameters.F_max, model.muscle_groups, 2.0)
         try:
             out["solve_p2_naive_qpsolvers"] = _stats(_time_frames(
@@ -166,6 +191,7 @@ def bench_stages(model, trial, repeats: int) -> dict[str, dict[str, float]]:
                 max(1, repeats // 2)))
         except Exception as exc:  # report, do not hide: the baseline is optional
             out["solve_p2_naive_qpsolvers"] = {"error": str(exc)}
+    progress("whole frames")
     for label, crit, mm in (("frame_p2_hill", rc.Polynomial(2), "hill"),
                             ("frame_minmax_hill", rc.MinMax(), "hill"),
                             ("frame_p2_constant", rc.Polynomial(2), "constant")):
@@ -222,6 +248,18 @@ def bench_mujoco(model, trial, repeats: int) -> dict[str, Any] | None:
     return out
 
 
+def bench_opensim(frames: int) -> dict[str, Any]:
+    """OpenSim 4.6's StaticOptimization vs ours on the same leg model and frames."""
+    try:
+        import opensim  # noqa: F401
+
+        from skier_pin.osim.bench import run as osim_run
+    except Exception as exc:  # optional reference
+        return {"error": f"OpenSim reference unavailable: {exc}"}
+    progress(f"OpenSim StaticOptimization reference ({frames} frames)")
+    return osim_run(frames=frames)
+
+
 def bench_cycles(model, repeats: int = 1) -> dict[str, float]:
     import recruitment as rc
     from skier_pin import motion
@@ -232,6 +270,7 @@ def bench_cycles(model, repeats: int = 1) -> dict[str, float]:
     out = {}
     total = 0.0
     for style in STYLES:
+        progress(f"cycle {style} (Hill, strict min/max)")
         trial = motion.load_shipped(style, "medium", model)
         simulate(model, trial.frames(slice(0, 2)), solver_state=fs, metrics=False,
                  progress=False, reactions=False)
@@ -253,6 +292,7 @@ def bench_scaling(model, trial, ks=(1, 2, 4), tiles=(1, 4, 16)) -> dict[str, Any
     out: dict[str, Any] = {"elements": [], "frames": []}
     study = {"strength": STUDY_STRENGTH, "reserves": study_reserves(model), "reactions": False}
     for k in ks:
+        progress(f"scaling: elements split x{k}")
         mk = split_elements(model, k)
         fs = FrameSolver(mk, "hill", rc.Polynomial(2), **study)
         simulate(mk, trial.frames(slice(0, 2)), solver_state=fs, metrics=False, progress=False,
@@ -264,6 +304,7 @@ def bench_scaling(model, trial, ks=(1, 2, 4), tiles=(1, 4, 16)) -> dict[str, Any
                                 "per_frame_ms": dt / trial.n_frames * 1e3})
     fs = FrameSolver(model, "hill", rc.Polynomial(2), **study)
     for tile in tiles:
+        progress(f"scaling: trial x{tile}")
         tr = trial.tiled(tile)
         t = time.perf_counter()
         simulate(model, tr, solver_state=fs, metrics=False, progress=False, reactions=False)
@@ -283,20 +324,23 @@ def run(quick: bool = False, json_path: str | None = None, out_dir: str | None =
     from skier_pin import motion
 
     repeats = 1 if quick else 3
+    progress("loading the skier (first use compiles the kernels)")
     model = sp.load_skier()
     trial = motion.load_shipped("heel_lift", "medium", model)
     if quick:
-        trial = trial.frames(slice(0, trial.n_frames, 4))
+        trial = trial.frames(slice(0, trial.n_frames, 6))
     result: dict[str, Any] = {"machine": machine_info(), "quick": quick,
                               "trial": {"name": trial.name, "n_frames": trial.n_frames},
                               "model": {"n_muscles": model.n_muscles, "nv": model.nv}}
     t0 = time.perf_counter()
     stages = bench_stages(model, trial, repeats)
     result["per_frame_ms"] = stages
+    progress("MuJoCo mj_fwdPosition reference")
     result["mujoco"] = bench_mujoco(model, trial, repeats)
-    result["cycle_wall_s"] = bench_cycles(model) if not quick else {}
+    result["opensim"] = bench_opensim(31 if quick else 201)
+    result["cycle_wall_s"] = bench_cycles(model)
     result["scaling"] = bench_scaling(model, trial, ks=(1, 2) if quick else (1, 2, 4),
-                                      tiles=(1, 4) if quick else (1, 4, 16))
+                                      tiles=(1, 2) if quick else (1, 4, 16))
     med = {k: v.get("median") for k, v in stages.items() if isinstance(v, dict)}
     ratios = {}
     mj = result["mujoco"] or {}
@@ -306,6 +350,13 @@ def run(quick: bool = False, json_path: str | None = None, out_dir: str | None =
     if med.get("solve_p2_naive_qpsolvers"):
         ratios["naive_qpsolvers_vs_persistent_p2"] = med["solve_p2_naive_qpsolvers"] / med[
             "solve_p2"]
+    ratios["geometry_numpy_vs_kernel"] = med["geometry_numpy_reference"] / med["geometry"]
+    ratios["minmax_lp_levels_vs_continuation"] = med["solve_minmax_lp_reference"] / med[
+        "solve_minmax"]
+    osim = result["opensim"] or {}
+    if "opensim_ms_per_frame" in osim:
+        ratios["opensim_so_vs_ours_per_frame"] = osim["opensim_ms_per_frame"] / osim[
+            "ours_ms_per_frame_median"]
     result["ratios"] = ratios
     hill_extra = med["hill_linearization"] - med["constant_linearization"]
     result["budget"] = {
@@ -328,6 +379,7 @@ def run(quick: bool = False, json_path: str | None = None, out_dir: str | None =
     text = json.dumps(result, indent=1, default=float) + "\n"
     write_atomic(Path(json_path) if json_path else out / "bench.json", text)
     _plot_scaling(result["scaling"], out)
+    progress(f"done in {result['wall_time_s']:.0f} s: {json_path or out / 'bench.json'}")
     return 0
 
 

@@ -72,10 +72,16 @@ _ids = itertools.count(1)
 _BAND = 0.0  # fixed activations are exact unless a level fails (then 1e-9, 1e-7)
 _MAX_BAND = 1e-7
 _TAIL = 1e-6  # last level: β* within this fraction of the first level of the lower bounds
-import os
-_REUSE_XOR = int(os.environ.get('XOR','0'))
-import os as _os
-_CONTINUATION_KKT = float(_os.environ.get("CKKT", "1e-6"))
+# An LP restarts from the basis of the same LP of the previous frame when at most this many
+# elements are fixed differently before it (measured on the shipped cycles: 84 -> 72 ms/frame
+# on the LP path; exact equality of the fixed sets almost never holds, because elements with a
+# zero column of A come and go with the Hill model's force gain).
+_REUSE_DIFF = 32
+# Largest level-certificate complementarity the continuation's result may have (scaled
+# units); above it the frame is solved again by LP levels. The Recruiter still flags results
+# above 1e-8 as "inaccurate" (module docstring of _homotopy: multipliers of 1e2-1e3 times
+# the 1e-9..1e-11 feasibility offsets of the continuation).
+_CONTINUATION_KKT = 1e-6
 _DUAL_CERTIFICATE = 1e-7  # multiplier above which a tight row is certainly tight in every optimum
 
 
@@ -218,9 +224,9 @@ def solve_minmax_strict(
     while not determined.all():
         R = ~determined
         j = len(betas)
-        if j < len(previous) and np.count_nonzero(previous[j][0] != determined) <= _REUSE_XOR:
-            # Same elements fixed as at this LP of the previous frame: its optimal basis is
-            # a few pivots from this one (the structure of the levels moves slowly in time).
+        if j < len(previous) and np.count_nonzero(previous[j][0] != determined) <= _REUSE_DIFF:
+            # (Nearly) the same elements fixed as at this LP of the previous frame: its optimal
+            # basis is a few pivots from this one (the level structure moves slowly in time).
             backend.set_basis(previous[j][1])  # type: ignore[attr-defined]
             state.reused_bases += 1
         elif use_basis and not betas and state.level1_basis is not None:

@@ -100,6 +100,11 @@ class Recruiter:
         return names
 
     @property
+    def minmax_state(self) -> MinMaxState:
+        """Strict min/max warm-start data and counters (LPs per frame, continuation fallbacks)."""
+        return self._minmax
+
+    @property
     def backend(self) -> Backend:
         if self._backend is None:
             self._backend = make_backend(self.solver, self._lp, self._options)

@@ -1,0 +1,115 @@
+"""The strict min/max continuation (compiled) against the LP levels it replaces.
+
+References: the brute-force lexicographic min/max of ``test_recruitment_minmax`` (scipy's
+HiGHS interior point, n LPs per level), the package's own LP-level path
+(``minmax_method="lp"``), and a two-element closed form for the certificate check.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from test_recruitment_minmax import brute_force_lexicographic, make_problem
+
+import recruitment as rc
+from recruitment._homotopy import OK, certificate_residuals, minmax_continuation
+
+
+def _recruiter(method: str, n: int, k: int, m: int) -> rc.Recruiter:
+    return rc.Recruiter(rc.MinMax(), n=n, k=k, m=m, minmax_method=method,
+                        raise_on_infeasible=False)
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_continuation_equals_brute_force(seed):
+    A, B, b, w = make_problem(seed)
+    rec = _recruiter("continuation", A.shape[1], A.shape[0], B.shape[1])
+    sol = rec.solve(A, b, weights=w, B=B, free_lower=0.0)
+    assert rec.minmax_state.continuation_fallbacks == 0  # the continuation did the work
+    ref, levels = brute_force_lexicographic(A, B, b, w)
+    assert sol.status == "optimal"
+    np.testing.assert_allclose(sol.x, ref, atol=1e-7)
+    np.testing.assert_allclose(sol.levels, levels, atol=1e-7)
+
+
+def _random_problem(rng, k, n, m):
+    A = rng.normal(0.0, 1.0, (k, n)) * rng.uniform(0.2, 3.0, n)
+    A[:, rng.random(n) < 0.1] = 0.0  # some elements out of the equations
+    B = rng.normal(0.0, 1.0, (k, m))
+    b = A @ rng.uniform(0.0, 0.3, n) + B @ np.abs(rng.normal(0.0, 1.0, m))
+    w = rng.uniform(0.3, 2.0, n)
+    return A, B, b, w
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_continuation_equals_lp_levels_on_larger_problems(seed):
+    rng = np.random.default_rng(100 + seed)
+    k, n, m = 10, 120, 4
+    cont, lp = _recruiter("continuation", n, k, m), _recruiter("lp", n, k, m)
+    used = 0
+    for _ in range(5):  # a short sequence: the continuation is also warm-started
+        A, B, b, w = _random_problem(rng, k, n, m)
+        args = dict(weights=w, B=B, free_lower=0.0, free_upper=10.0)
+        before = cont.minmax_state.continuation_fallbacks
+        s1, s2 = cont.solve(A, b, **args), lp.solve(A, b, **args)
+        used += cont.minmax_state.continuation_fallbacks == before
+        # "inaccurate": the certificate's complementarity is above 1e-8 (multipliers ~1e2
+        # times the continuation's 1e-10 feasibility offsets); the point is still the same
+        assert s2.status == "optimal" and s1.status in ("optimal", "inaccurate")
+        np.testing.assert_allclose(s1.x, s2.x, atol=1e-9)
+        np.testing.assert_allclose(s1.levels, s2.levels, atol=1e-9)
+    assert used >= 4
+
+
+def test_continuation_on_the_shipped_cycle(skier):
+    """Frames of the study (Hill muscles, strength x4): same activations as the LP levels."""
+    from skier_pin import motion
+    from skier_pin.simulate import STUDY_STRENGTH, FrameSolver, study_reserves
+
+    trial = motion.load_shipped("straight_leg", "medium", skier)
+    fs = FrameSolver(skier, "hill", rc.MinMax(), strength=STUDY_STRENGTH,
+                     reserves=study_reserves(skier), reactions=False)
+    w = rc.decomposition_weights(skier.parameters.F_max, skier.muscle_groups, float("inf"))
+    frames = range(0, trial.n_frames, 3)
+    probs = []
+    for k in frames:
+        p = fs.frame_problem(trial, k)
+        probs.append(dict(A=p.A, b=p.b, B=p.eq.B, free_lower=p.eq.free_lower,
+                          free_upper=p.eq.free_upper, weights=w))
+    n, k, m = skier.n_muscles, skier.nv, probs[0]["B"].shape[1]
+    cont, lp = _recruiter("continuation", n, k, m), _recruiter("lp", n, k, m)
+    diffs = []
+    for p in probs:
+        s1, s2 = cont.solve(**p), lp.solve(**p)
+        assert s1.status in ("optimal", "inaccurate")
+        if s2.status == "optimal":
+            diffs.append(np.max(np.abs(s1.x - s2.x)))
+    diffs = np.array(diffs)
+    # The continuation solved most frames itself (the rest fall back to LP levels) ...
+    assert cont.minmax_state.continuation_fallbacks <= 0.25 * len(probs)
+    # ... and gives the LP levels' activations: to 1e-9 on nearly all frames; the others are
+    # ill-conditioned late levels where the LP path's own warm and cold starts differ as much.
+    assert np.mean(diffs <= 1e-9) >= 0.85
+    assert np.max(diffs) <= 1e-5
+
+
+def test_certificate_detects_a_wrong_point():
+    """Two elements sharing a unit load: the lexicographic optimum is (1/2, 1/2) at β = 1/2."""
+    M = np.array([[1.0, 1.0]])
+    b = np.array([1.0])
+    w = np.ones(2)
+    lo, up = np.zeros(2), np.ones(2)
+    x = np.array([0.5, 0.5])
+    levels, fixed_at = np.zeros(3), np.full(2, -1)
+    cert_rho, cert_c, kkt = np.zeros((3, 1)), np.zeros(3), np.zeros(4)
+    status, n_cert, _ = minmax_continuation(M, b, lo.copy(), up.copy(), w, np.ones(2, bool),
+                                            x, 0.5, 1e-8, 100, levels, fixed_at, cert_rho,
+                                            cert_c, kkt)
+    assert status == OK and n_cert == 1
+    np.testing.assert_allclose(x, [0.5, 0.5], atol=1e-15)
+    assert levels[0] == pytest.approx(0.5, abs=1e-15)
+    assert np.max(kkt) < 1e-14
+    # the same certificate at a feasible but wrong point: the elements are not at β
+    certificate_residuals(M, b, np.array([0.7, 0.3]), lo, up, w, levels, fixed_at, cert_rho,
+                          cert_c, n_cert, kkt)
+    assert kkt[0] == pytest.approx(0.2, abs=1e-12)
