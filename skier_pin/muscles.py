@@ -135,8 +135,13 @@ Tendon slack lengths below ``1e-9 L_opt`` (e.g. ``L_slack = 0``, allowed by
 effectively rigid tendon.
 
 Performance: ``Hill.linearize`` does one passive-only solve (``a = 0``) and one full
-solve (``a = 1``), typically 4-6 Newton iterations each, vectorised over elements; a model
-without any pennated element uses a cheaper kernel (``f_v`` is then constant in ``x``).
+solve (``a = 1``), typically 4-6 Newton iterations each. By default (``backend="numba"``)
+both run element by element in the compiled scalar loop of :mod:`skier_pin._hill_kernel`,
+which follows the numpy code step by step (same brackets, root choice, statuses and
+tolerances; it stops iterating an element when that element has converged). The
+vectorised numpy code described above stays the reference, ``Hill(...,
+backend="numpy")``, the specification the kernel is tested against. In both, a model
+without any pennated element uses a cheaper residual (``f_v`` is then constant in ``x``).
 """
 
 from __future__ import annotations
@@ -1056,6 +1061,11 @@ class Hill(MuscleModel):
         n_scan: scan cells used to locate the largest root at ``a > 0`` for elements whose
             root is not proven unique (>= 1; 1 = no scan, plain bracket ``[0, x0]``).
         max_iter: maximum Newton/bisection iterations (status ``NOT_CONVERGED`` after).
+        backend: ``"numba"`` (default) solves element by element in a compiled scalar loop
+            (:mod:`skier_pin._hill_kernel`); ``"numpy"`` runs the vectorised reference
+            implementation below. Same algorithm, statuses and tolerances: the fibre
+            lengths agree to the solver tolerance (an element stops iterating when it
+            has converged instead of when the whole batch has).
 
     Attributes:
         last_iterations: iterations of the last solve (max over the ``a = 0`` and ``a``
@@ -1066,10 +1076,14 @@ class Hill(MuscleModel):
     name = "hill"
 
     def __init__(self, params: MuscleParameters, curves: DeGrooteCurves = OPENSIM_CURVES,
-                 *, n_scan: int = 24, max_iter: int = 60):
+                 *, n_scan: int = 24, max_iter: int = 60, backend: str = "numba"):
         super().__init__(params, curves)
         if int(n_scan) < 1 or int(max_iter) < 1:
             raise MuscleInputError("n_scan and max_iter must be >= 1")
+        if backend not in _HILL_BACKENDS:
+            raise MuscleInputError(
+                f"unknown Hill backend {backend!r}; valid: {', '.join(_HILL_BACKENDS)}")
+        self.backend = backend
         self.n_scan = int(n_scan)
         self.max_iter = int(max_iter)
         self._k1 = _HillKernel(params, curves, 1)
@@ -1090,6 +1104,43 @@ class Hill(MuscleModel):
                 1e300)
         self.last_iterations = 0
         self.last_scanned = 0
+        self._jit_args = self._kernel_args() if backend == "numba" else None
+
+    def _kernel_args(self) -> tuple:
+        """Per-model constants of the compiled kernel, in ``solve_frame``'s order."""
+        from . import _hill_kernel as hk  # numba is imported only when it is used
+
+        assert hk.FIBRE_ROWS == _FIBRE_FIELDS  # FibreState(*rows, status=...) below
+        k, cv = self._k1, self._k1.cv
+        # the very constants of the numpy path, so both evaluate the same expressions
+        E = hk.pack_elements({**vars(k), "x_peak": self._x_peak,
+                              "vel_bound": self._vel_bound})
+        fl_terms = np.column_stack([*cv._b, cv._k])  # (3 terms, 5 constants)
+        C = hk.pack_constants(fl_terms, {**vars(cv), "slope": self._slope,
+                                         "l_peak": self._l_peak, "fl0": self._fl0,
+                                         "fv_zero": self._fv_zero})
+        T = hk.pack_tables({"s_grid": self._s_grid, "D_grid": self._D_grid,
+                            "l_cut": self._l_cut, "M": self._M, "M_table": self._M_table})
+        # writeable, C-contiguous arrays in every call: one compiled signature
+        self._ones = np.ones(self.n)
+        self._no_rest = (np.empty((hk.N_F, 0)), np.empty(0, dtype=np.int8))
+        self._counts = np.zeros(2, dtype=np.int64)
+        return (hk.solve_frame, E, C, T, k.pennated, self.n_scan, self.max_iter)
+
+    def _solve_jit(self, L_mt: np.ndarray, L_mt_dot: np.ndarray, a: np.ndarray,
+                   rest: bool) -> list[FibreState]:
+        """Fibre states at ``a`` (and at ``a = 0`` first if ``rest``) from the kernel."""
+        fun, *consts = self._jit_args
+        n = self.n
+        k = 2 if rest else 1
+        block = np.empty((k, _N_FIBRE_FIELDS, n))
+        status = np.empty((k, n), dtype=np.int8)
+        rest_out = (block[0], status[0]) if rest else self._no_rest
+        fun(L_mt, L_mt_dot, a, *consts, rest, *rest_out, block[k - 1], status[k - 1],
+            self._counts)
+        self.last_iterations = int(self._counts[0])
+        self.last_scanned = int(self._counts[1])
+        return [FibreState(*block[j], status=status[j]) for j in range(k)]
 
     def _solve(self, make_fun, k: _HillKernel, x_init, lo, up):
         x, conv, it = _newton_bisect(make_fun, x_init, lo, up, k.xtol, self.max_iter)
@@ -1246,6 +1297,16 @@ class Hill(MuscleModel):
 
     def linearize(self, L_mt: Any, L_mt_dot: Any) -> MuscleState:
         L_mt, L_mt_dot = self._check_frame(L_mt, L_mt_dot)
+        if self._jit_args is None:
+            return self._linearize_numpy(L_mt, L_mt_dot)
+        rest, active = self._solve_jit(L_mt, L_mt_dot, self._ones, rest=True)
+        f0 = rest.f_t
+        H = np.maximum(active.f_t - f0, 0.0)
+        return MuscleState(model=self.name, F_max=self.params.F_max, f0=f0, H=H,
+                           rest=rest, active=active)
+
+    def _linearize_numpy(self, L_mt: np.ndarray, L_mt_dot: np.ndarray) -> MuscleState:
+        """The vectorised reference of :meth:`linearize` (checked inputs)."""
         n = self.n
         self.last_iterations = 0
         with np.errstate(**_ERRSTATE):
@@ -1271,6 +1332,17 @@ class Hill(MuscleModel):
     def evaluate(self, L_mt: Any, L_mt_dot: Any, activation: Any) -> MuscleForces:
         L_mt, L_mt_dot = self._check_frame(L_mt, L_mt_dot)
         a = self._check_activation(activation)
+        if self._jit_args is None:
+            fib = self._evaluate_numpy(L_mt, L_mt_dot, a)
+        else:
+            (fib,) = self._solve_jit(L_mt, L_mt_dot, a, rest=False)
+        Fm = self.params.F_max * (fib.status != SolveStatus.MTU_SHORT)  # no force at all then
+        return MuscleForces(fibre=fib, F_t=Fm * fib.f_t, F_m=Fm * a * fib.f_l * fib.f_v,
+                            F_pe=Fm * fib.f_pe, L_ce_dot=fib.L_ce_dot)
+
+    def _evaluate_numpy(self, L_mt: np.ndarray, L_mt_dot: np.ndarray,
+                        a: np.ndarray) -> FibreState:
+        """The vectorised reference of :meth:`evaluate`'s solve (checked inputs)."""
         k = self._k1
         self.last_iterations = 0
         with np.errstate(**_ERRSTATE):
@@ -1278,13 +1350,13 @@ class Hill(MuscleModel):
             x, conv, at_min = self._active(a, L_mt, L_mt_dot, x_s, x0)
             fib = k.state(x, a, L_mt, L_mt_dot, None)
             status = self._status(x_s <= 0.0, (fib.f_t <= 0.0) & ~at_min, at_min, conv)
-        fib = FibreState(**{f: getattr(fib, f) for f in _FIBRE_FIELDS}, status=status)
-        Fm = self.params.F_max * (status != SolveStatus.MTU_SHORT)  # no force at all then
-        return MuscleForces(fibre=fib, F_t=Fm * fib.f_t, F_m=Fm * a * fib.f_l * fib.f_v,
-                            F_pe=Fm * fib.f_pe, L_ce_dot=fib.L_ce_dot)
+        return FibreState(**{f: getattr(fib, f) for f in _FIBRE_FIELDS}, status=status)
 
 
 _FIBRE_FIELDS = tuple(f for f in FibreState.__dataclass_fields__ if f != "status")
+_N_FIBRE_FIELDS = len(_FIBRE_FIELDS)
+#: Solver implementations of :class:`Hill` (``backend=``).
+_HILL_BACKENDS = ("numba", "numpy")
 
 
 def _false_position(lo, up, G_lo, G_up):
