@@ -10,8 +10,9 @@ repeats):
 ``geometry``            couplings + Pinocchio Jacobians + all path lengths, speeds and
                         moment arms (``MusclePaths.compute`` + G)
 ``inverse_dynamics``    RNEA, pole loads, contact matrix (``InverseDynamics.equations``)
-``hill_linearization``  the elastic-tendon Hill model's f0 and H (``Hill.linearize``);
-                        ``constant_linearization`` for comparison
+``hill_linearization``  the elastic-tendon Hill model's f0 and H (``Hill.linearize``,
+                        compiled kernel); ``hill_numpy_linearization`` the same with the
+                        numpy reference path, ``constant_linearization`` for comparison
 ``solve_p2`` ...        the recruitment solve alone on a warm, persistent Recruiter:
                         polynomial p = 2, p = 3, strict min/max, min/max + aux
 ``frame_*``             a whole frame end to end (``FrameSolver.solve_frame``)
@@ -136,9 +137,11 @@ def bench_stages(model, trial, repeats: int) -> dict[str, dict[str, float]]:
     out["inverse_dynamics"] = _stats(_time_frames(dynamics, frames, repeats))
     from skier_pin.muscles import get_muscle_model
 
-    for name in ("hill", "constant"):
-        mm = get_muscle_model(name, fs.params)
-        out[f"{name}_linearization"] = _stats(_time_frames(
+    # the compiled Hill kernel (default) and its numpy reference path
+    for label, name, opts in (("hill", "hill", {}), ("hill_numpy", "hill", {"backend": "numpy"}),
+                              ("constant", "constant", {})):
+        mm = get_muscle_model(name, fs.params, **opts)
+        out[f"{label}_linearization"] = _stats(_time_frames(
             lambda k, mm=mm: mm.linearize(states[k].length, states[k].speed), frames, repeats))
     crits = {"solve_p2": rc.Polynomial(2), "solve_p3": rc.Polynomial(3),
              "solve_minmax": rc.MinMax(), "solve_minmax_aux": rc.MinMax(aux=1e-2)}
@@ -306,6 +309,8 @@ def run(quick: bool = False, json_path: str | None = None, out_dir: str | None =
     if med.get("solve_p2_naive_qpsolvers"):
         ratios["naive_qpsolvers_vs_persistent_p2"] = med["solve_p2_naive_qpsolvers"] / med[
             "solve_p2"]
+    ratios["hill_numpy_vs_kernel"] = med["hill_numpy_linearization"] / med[
+        "hill_linearization"]
     result["ratios"] = ratios
     hill_extra = med["hill_linearization"] - med["constant_linearization"]
     result["budget"] = {
