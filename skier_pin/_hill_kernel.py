@@ -6,10 +6,13 @@ into preallocated arrays. The algorithm, its rules and tolerances are those of t
 vectorised numpy reference in :mod:`skier_pin.muscles` (module doc, ``Hill._rest``,
 ``Hill._bracket``, ``_HillKernel.G``/``G0``/``state`` and ``_newton_bisect``); each
 function below names the numpy code it mirrors, operation for operation, so that both
-paths take the same Newton/bisection iterates per element. The only difference is that
-an element stops iterating as soon as *it* has converged (the numpy path keeps
-iterating converged elements until the whole batch has), so results agree to the
-solver tolerance, not bit for bit.
+paths take the same Newton/bisection iterates per element. Two differences, neither
+changing a status or an iteration count: an element stops iterating as soon as *it* has
+converged (the numpy path keeps iterating converged elements until the whole batch has),
+and where the quadratic convergence test may have been fooled it takes one more,
+uncounted Newton step (:func:`_fooled`; the numpy path then relies on the batch to keep
+iterating and is left up to ~1e3 xtol from the root for an element that converges
+last). Results agree to the solver tolerance, not bit for bit.
 
 Units: lengths [m] (``L_mt``, ``x = L_ce cos(theta)``, ``L_opt``, ``L_slack``, ``h``),
 speeds [m/s] (``L_mt_dot``), everything else normalised as in :mod:`skier_pin.muscles`
@@ -238,18 +241,21 @@ def _newton_bisect(x: float, lo: float, hi: float, max_iter: int, active: bool, 
                    c: np.void) -> tuple[float, bool, int]:
     """Safeguarded Newton on ``[lo, hi]``, ``G(lo) > 0 >= G(hi)`` (``_newton_bisect``).
 
-    Returns ``(x, converged, iterations)``; stops at this element's convergence.
+    Returns ``(x, converged, iterations)``; stops at this element's convergence, with one
+    uncounted polishing step where the quadratic test may have been fooled (see below).
     """
     xtol = e.xtol
     free_steps = max(0, min(_FREE_STEPS, max_iter - 1))
     if lo == hi:  # fixed element: every step of the numpy loop returns lo exactly
         return lo, True, free_steps + 1
     s_prev = 0.0  # 0 after a bisection/clipped step: no quadratic test
+    dG_prev = 0.0
     for _ in range(free_steps):
         G, dG = _g(x, active, a, A, vs, afv, e, pen, c)
         xn = x - G / dG
         x_new = lo if xn != xn else min(max(xn, lo), hi)  # np.fmin(np.fmax(xn, lo), hi)
         s_prev = abs(x_new - x) if x_new == xn else 0.0
+        dG_prev = dG
         x = x_new
     for it in range(free_steps + 1, max_iter + 1):
         G, dG = _g(x, active, a, A, vs, afv, e, pen, c)
@@ -265,11 +271,41 @@ def _newton_bisect(x: float, lo: float, hi: float, max_iter: int, active: bool, 
         s = abs(x_new - x)
         # s (s/s_prev)^2 <= xtol  <=>  s^3 <= xtol s_prev^2 (never after a bisection step)
         conv = (newton and s * s * s <= xtol * (s_prev * s_prev)) or s <= xtol
-        s_prev = s if newton else 0.0
-        x = x_new
         if conv:
-            return x, True, it
+            if newton and s > xtol and _fooled(s, s_prev, dG, dG_prev, xtol):
+                x_new = _polish(x_new, lo, hi, active, a, A, vs, afv, e, pen, c)
+            return x_new, True, it
+        s_prev = s if newton else 0.0
+        dG_prev = dG
+        x = x_new
     return x, False, max_iter
+
+
+@_jit
+def _fooled(s: float, s_prev: float, dG: float, dG_prev: float, xtol: float) -> bool:
+    """Whether the quadratic test may have accepted a step still far from the root.
+
+    The test estimates Newton's constant ``|G''/(2 G')|`` as ``s/s_prev^2``, which holds
+    only once ``s_prev`` was itself a step of the quadratic regime. After a step that was
+    not (e.g. the steps grew, where ``G'`` changed a lot), the error left, ``|G''/(2 G')|
+    s^2``, can be far above ``xtol`` (seen: 1e-8 L_opt for xtol = 1e-11 L_opt). Estimate
+    ``G''`` instead from the change of ``G'`` over the previous step.
+    """
+    return abs(dG - dG_prev) / (2.0 * abs(dG) * s_prev) * (s * s) > 0.1 * xtol
+
+
+@_jit
+def _polish(x: float, lo: float, hi: float, active: bool, a: float, A: float, vs: float,
+            afv: float, e: np.void, pen: bool, c: np.void) -> float:
+    """One more Newton step from ``x`` if it stays in the bracket (not an iteration: the
+    status and the iteration count stay those of the numpy path)."""
+    G, dG = _g(x, active, a, A, vs, afv, e, pen, c)
+    if G > 0.0:
+        lo = x
+    else:
+        hi = x
+    xn = x - G / dG
+    return xn if xn >= lo and xn <= hi else x
 
 
 # ----------------------------------------------------------------------- the bracket

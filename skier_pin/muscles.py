@@ -138,7 +138,8 @@ Performance: ``Hill.linearize`` does one passive-only solve (``a = 0``) and one 
 solve (``a = 1``), typically 4-6 Newton iterations each. By default (``backend="numba"``)
 both run element by element in the compiled scalar loop of :mod:`skier_pin._hill_kernel`,
 which follows the numpy code step by step (same brackets, root choice, statuses and
-tolerances; it stops iterating an element when that element has converged). The
+tolerances; it stops iterating an element when that element has converged, polishing
+it with one more Newton step when the previous step was not yet quadratic). The
 vectorised numpy code described above stays the reference, ``Hill(...,
 backend="numpy")``, the specification the kernel is tested against. In both, a model
 without any pennated element uses a cheaper residual (``f_v`` is then constant in ``x``).
@@ -1065,7 +1066,8 @@ class Hill(MuscleModel):
             (:mod:`skier_pin._hill_kernel`); ``"numpy"`` runs the vectorised reference
             implementation below. Same algorithm, statuses and tolerances: the fibre
             lengths agree to the solver tolerance (an element stops iterating when it
-            has converged instead of when the whole batch has).
+            has converged instead of when the whole batch has, with one extra Newton
+            step where the quadratic convergence test may have been fooled).
 
     Attributes:
         last_iterations: iterations of the last solve (max over the ``a = 0`` and ``a``

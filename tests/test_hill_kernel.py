@@ -6,9 +6,11 @@ path when the whole batch has, so they agree to the solver tolerance rather than
 bit. "Agree" below means identical statuses and, for every field, ``|fast - ref| <= 1e-9
 max(|fast|, |ref|, scale)`` with ``scale`` the field's natural unit: ``L_opt`` for
 lengths [m], ``L_opt v_max`` for speeds [m/s], 1 for normalised quantities (in units of
-``F_max`` or ``L_opt``), ``1 + f_t`` for the eq. (17) residual (a force error). The last
-test checks the kernel's solutions against eq. (17) evaluated with the public numpy
-curve functions instead.
+``F_max`` or ``L_opt``), ``1 + f_t`` for the eq. (17) residual and for ``H = f_t(1) -
+f0`` (force errors). Where the numpy path itself stopped short of its tolerance the
+kernel is compared with the exact root instead (:func:`exact_root`).
+``test_kernel_solutions_satisfy_eq_17`` checks the kernel's solutions against eq. (17)
+evaluated with the public numpy curve functions.
 """
 
 from __future__ import annotations
@@ -55,43 +57,84 @@ def field_scale(field: str, p: MuscleParameters, ref: FibreState) -> np.ndarray 
     return 1.0
 
 
-def agree(name: str, fast: np.ndarray, ref: np.ndarray, scale) -> float:
-    """Assert agreement (module doc); return the largest difference relative to the bound
-    ``max(|fast|, |ref|, scale)`` (so 1e-9 is the limit)."""
-    fast, ref = np.asarray(fast), np.asarray(ref)
-    assert fast.shape == ref.shape, name
-    bound = np.maximum(np.maximum(np.abs(fast), np.abs(ref)), scale)
-    rel = np.abs(fast - ref) / bound
-    i = int(np.argmax(rel)) if rel.size else 0
-    assert rel.size == 0 or rel[i] <= RTOL, (name, i, fast[i], ref[i], rel[i])
-    return float(rel[i]) if rel.size else 0.0
+def agree(name: str, fast: np.ndarray, refs: tuple[np.ndarray, ...], scale,
+          worst: dict[str, float]) -> np.ndarray:
+    """Assert agreement (module doc) with ``refs[0]`` (the numpy path) or, element by
+    element, with ``refs[1]`` (the exact root, see :func:`exact_root`); record the largest
+    relative difference in ``worst[name]``. Returns where ``refs[0]`` alone failed."""
+    fast = np.asarray(fast)
+    rel = []
+    for ref in refs:
+        ref = np.asarray(ref)
+        assert fast.shape == ref.shape, name
+        bound = np.maximum(np.maximum(np.abs(fast), np.abs(ref)), scale)
+        rel.append(np.abs(fast - ref) / bound)
+    best = np.min(rel, axis=0)
+    if best.size:
+        i = int(np.argmax(best))
+        assert best[i] <= RTOL, (name, i, fast[i], [float(r[i]) for r in refs], best[i])
+        worst[name] = max(worst.get(name, 0.0), float(best[i]))
+    return rel[0] > RTOL
 
 
-def agree_fibres(label: str, fast: FibreState, ref: FibreState, p: MuscleParameters,
-                 worst: dict[str, float]) -> None:
-    np.testing.assert_array_equal(fast.status, ref.status, err_msg=f"{label}.status")
+def agree_fibres(label: str, fast: FibreState, refs: tuple[FibreState, ...],
+                 p: MuscleParameters, worst: dict[str, float]) -> np.ndarray:
+    np.testing.assert_array_equal(fast.status, refs[0].status, err_msg=f"{label}.status")
     assert fast.status.dtype == np.int8
+    off = np.zeros(p.n, dtype=bool)
     for f in FIELDS:
-        d = agree(f"{label}.{f}", getattr(fast, f), getattr(ref, f), field_scale(f, p, ref))
-        worst[f"{label}.{f}"] = max(worst.get(f"{label}.{f}", 0.0), d)
+        off |= agree(f"{label}.{f}", getattr(fast, f), tuple(getattr(r, f) for r in refs),
+                     field_scale(f, p, refs[0]), worst)
+    return off
+
+
+def exact_root(m: Hill, fib: FibreState, L_mt: np.ndarray, L_dot: np.ndarray,
+               rest: bool) -> FibreState:
+    """The numpy state after one more numpy Newton step wherever it CONVERGED: the root to
+    about (its error)^2. The numpy path's quadratic convergence test can stop an element
+    whose previous step was not yet in the quadratic regime some 100 xtol from the root;
+    in a batch the other elements usually keep it iterating, the element that converges
+    last is left there. The kernel takes a polishing step in that case."""
+    k = m._k1
+    x = fib.L_ce * np.cos(fib.theta)
+    with np.errstate(all="ignore"):
+        if rest:
+            G, dG, _ = k.G0(x, L_mt - k.Lsl_c2p)
+        else:
+            G, dG, _ = k.G(x, k.prep(fib.activation, L_mt, L_dot))
+        x = np.where(fib.status == S.CONVERGED, x - G / dG, x)
+        return k.state(x, fib.activation, L_mt, L_dot, fib.status)
+
+
+def compare_models(fast_m: Hill, ref_m: Hill, L_mt: np.ndarray, L_dot: np.ndarray,
+                   worst: dict[str, float]):
+    """Both backends on one frame; returns ``(kernel state, numpy state)``. Counts the
+    elements that needed the exact root in ``worst["exact_root"]``."""
+    p = fast_m.params
+    assert fast_m.backend == "numba" and ref_m.backend == "numpy"
+    fast, ref = fast_m.linearize(L_mt, L_dot), ref_m.linearize(L_mt, L_dot)
+    rest = (ref.rest, exact_root(ref_m, ref.rest, L_mt, L_dot, True))
+    active = (ref.active, exact_root(ref_m, ref.active, L_mt, L_dot, False))
+    off = agree("f0", fast.f0, (ref.f0, rest[1].f_t), 1.0, worst)
+    # H = f_t(a = 1) - f0 cancels: its error is relative to the forces
+    off |= agree("H", fast.H, (ref.H, np.maximum(active[1].f_t - rest[1].f_t, 0.0)),
+                 1.0 + ref.active.f_t, worst)
+    off |= agree_fibres("rest", fast.rest, rest, p, worst)
+    off |= agree_fibres("active", fast.active, active, p, worst)
+    worst["exact_root"] = worst.get("exact_root", 0) + int(np.count_nonzero(off))
+    assert fast.f0 is fast.rest.f_t  # as in the numpy path
+    assert fast_m.last_scanned == ref_m.last_scanned
+    assert fast_m.last_iterations == ref_m.last_iterations
+    return fast, ref
 
 
 def compare_linearize(p: MuscleParameters, L_mt: np.ndarray, L_dot: np.ndarray,
                       worst: dict[str, float] | None = None, **options):
-    """Both backends on one frame; returns ``(kernel state, numpy state, kernel model)``."""
-    worst = {} if worst is None else worst
+    """:func:`compare_models` with new models; returns ``(kernel state, numpy state,
+    kernel model)``."""
     fast_m = Hill(p, **options)
-    ref_m = Hill(p, backend="numpy", **options)
-    assert fast_m.backend == "numba"
-    fast, ref = fast_m.linearize(L_mt, L_dot), ref_m.linearize(L_mt, L_dot)
-    for name in ("f0", "H"):
-        d = agree(name, getattr(fast, name), getattr(ref, name), 1.0)
-        worst[name] = max(worst.get(name, 0.0), d)
-    agree_fibres("rest", fast.rest, ref.rest, p, worst)
-    agree_fibres("active", fast.active, ref.active, p, worst)
-    assert fast.f0 is fast.rest.f_t  # as in the numpy path
-    assert fast_m.last_scanned == ref_m.last_scanned
-    assert fast_m.last_iterations == ref_m.last_iterations
+    fast, ref = compare_models(fast_m, Hill(p, backend="numpy", **options), L_mt, L_dot,
+                               {} if worst is None else worst)
     return fast, ref, fast_m
 
 
@@ -197,19 +240,13 @@ def test_shipped_heel_lift_frames(heel_lift_frames):
     assert len(frames) == 60 and params.n == 416
     worst: dict[str, float] = {}
     seen = set()
-    fast_m = Hill(params)
-    ref_m = Hill(params, backend="numpy")
+    fast_m, ref_m = Hill(params), Hill(params, backend="numpy")
     for L_mt, L_dot in frames:
-        fast, ref = fast_m.linearize(L_mt, L_dot), ref_m.linearize(L_mt, L_dot)
-        for name in ("f0", "H"):
-            worst[name] = max(worst.get(name, 0.0),
-                              agree(name, getattr(fast, name), getattr(ref, name), 1.0))
-        agree_fibres("rest", fast.rest, ref.rest, params, worst)
-        agree_fibres("active", fast.active, ref.active, params, worst)
-        assert fast_m.last_iterations == ref_m.last_iterations
+        fast, _ = compare_models(fast_m, ref_m, L_mt, L_dot, worst)
         seen |= set(np.unique(fast.rest.status)) | set(np.unique(fast.active.status))
     assert {S.CONVERGED, S.TENDON_SLACK} <= seen
-    assert max(worst.values()) > 0.0  # the two paths really ran different code
+    assert worst["active.l_ce"] > 0.0  # the two paths really ran different code
+    assert worst["exact_root"] == 0  # the numpy path itself converged on every frame
 
 
 @pytest.mark.parametrize("pennated", [False, True])
@@ -223,7 +260,9 @@ def test_every_status_branch(pennated):
     p = MuscleParameters.from_dicts(rows)
     L_mt, L_dot = np.append(L_mt, L2[keep]), np.append(L_dot, V2[keep])
     assert (np.count_nonzero(p.alpha_opt) > 0) == pennated  # the kernel's two branches
-    fast, ref, m = compare_linearize(p, L_mt, L_dot)
+    worst: dict[str, float] = {}
+    fast, ref, m = compare_linearize(p, L_mt, L_dot, worst)
+    assert worst["exact_root"] <= 0.01 * p.n  # the numpy path stopped early: rare
     seen = set(np.unique(fast.rest.status)) | set(np.unique(fast.active.status))
     assert {S.CONVERGED, S.TENDON_SLACK, S.MTU_SHORT, S.FIBRE_AT_MIN_LENGTH} <= seen
     assert m.last_scanned > 10  # the multiple-root scan ran
@@ -256,10 +295,14 @@ def test_evaluate_agrees_at_any_activation():
     worst: dict[str, float] = {}
     for a in (0.0, 0.3, 1.0, rng.uniform(0.0, 1.0, p.n)):
         fast, ref = fast_m.evaluate(L_mt, L_dot, a), ref_m.evaluate(L_mt, L_dot, a)
-        agree_fibres("fibre", fast.fibre, ref.fibre, p, worst)
-        for name in ("F_t", "F_m", "F_pe", "L_ce_dot"):
+        exact = exact_root(ref_m, ref.fibre, L_mt, L_dot, False)
+        agree_fibres("fibre", fast.fibre, (ref.fibre, exact), p, worst)
+        live = p.F_max * (exact.status != S.MTU_SHORT)
+        forces = {"F_t": live * exact.f_t, "F_m": live * exact.activation * exact.f_l *
+                  exact.f_v, "F_pe": live * exact.f_pe, "L_ce_dot": exact.L_ce_dot}
+        for name, value in forces.items():
             scale = p.L_opt * p.v_max if name == "L_ce_dot" else p.F_max
-            agree(name, getattr(fast, name), getattr(ref, name), scale)
+            agree(name, getattr(fast, name), (getattr(ref, name), value), scale, worst)
         assert fast_m.last_iterations == ref_m.last_iterations
     # a = 1 solves the same equation as linearize's active state
     lin = fast_m.linearize(L_mt, L_dot)
@@ -289,6 +332,28 @@ def test_random_elements_agree(elems, n_scan):
     L_mt = np.array([max(r * lo + f * lo, 1e-4) for lo, r, _, f, _, _ in elems])
     L_dot = np.array([v * lo * 10.0 for lo, _, _, _, v, _ in elems])
     compare_linearize(p, L_mt, L_dot, n_scan=n_scan)
+
+
+def test_kernel_polishes_where_the_quadratic_test_is_fooled():
+    """An element whose last-but-one Newton step was not yet quadratic (it grew): the
+    quadratic test accepts the next step ~1e3 xtol from the root. The numpy path stops
+    there when the element is alone (or the last to converge in its batch); the kernel
+    takes one more step and lands on the root."""
+    e = element(F_max=1048.771810408979, L_opt=0.24854260306251336,
+                L_slack=1.6849898885907952, pennation=0.2764631681354206,
+                v_max=7.758934893117885, tendon_strain=0.10587772595090393)
+    p = MuscleParameters.from_dicts([e])
+    L_mt, L_dot = np.array([2.1836177928167064]), np.array([4.94775189722378])
+    fast_m, ref_m = Hill(p), Hill(p, backend="numpy")
+    fast, ref = fast_m.linearize(L_mt, L_dot), ref_m.linearize(L_mt, L_dot)
+    assert fast.active.status[0] == ref.active.status[0] == S.CONVERGED
+    assert fast_m.last_iterations == ref_m.last_iterations
+    R_fast = eq17_residual(fast.active, p, 1.0)[0]
+    R_ref = eq17_residual(ref.active, p, 1.0)[0]
+    assert abs(R_ref) > 1e-9  # the case really exercises the weak stop
+    assert abs(R_fast) < 1e-13
+    exact = exact_root(ref_m, ref.active, L_mt, L_dot, False)
+    assert fast.active.l_ce[0] == pytest.approx(exact.l_ce[0], rel=1e-14)
 
 
 def eq17_residual(fib: FibreState, p: MuscleParameters, a) -> np.ndarray:
