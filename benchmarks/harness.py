@@ -10,8 +10,9 @@ repeats):
 ``geometry``            couplings + Pinocchio Jacobians + all path lengths, speeds and
                         moment arms (``MusclePaths.compute`` + G)
 ``inverse_dynamics``    RNEA, pole loads, contact matrix (``InverseDynamics.equations``)
-``hill_linearization``  the elastic-tendon Hill model's f0 and H (``Hill.linearize``);
-                        ``constant_linearization`` for comparison
+``hill_linearization``  the elastic-tendon Hill model's f0 and H (``Hill.linearize``,
+                        compiled kernel); ``hill_numpy_linearization`` the same with the
+                        numpy reference path, ``constant_linearization`` for comparison
 ``solve_p2`` ...        the recruitment solve alone on a warm, persistent Recruiter:
                         polynomial p = 2, p = 3, strict min/max, min/max + aux
 ``frame_*``             a whole frame end to end (``FrameSolver.solve_frame``)
@@ -154,9 +155,11 @@ def bench_stages(model, trial, repeats: int) -> dict[str, dict[str, float]]:
     from skier_pin.muscles import get_muscle_model
 
     progress("muscle linearization")
-    for name in ("hill", "constant"):
-        mm = get_muscle_model(name, fs.params)
-        out[f"{name}_linearization"] = _stats(_time_frames(
+    # the compiled Hill kernel (default) and its numpy reference path
+    for label, name, opts in (("hill", "hill", {}), ("hill_numpy", "hill", {"backend": "numpy"}),
+                              ("constant", "constant", {})):
+        mm = get_muscle_model(name, fs.params, **opts)
+        out[f"{label}_linearization"] = _stats(_time_frames(
             lambda k, mm=mm: mm.linearize(states[k].length, states[k].speed), frames, repeats))
     crits = {"solve_p2": (rc.Polynomial(2), {}), "solve_p3": (rc.Polynomial(3), {}),
              "solve_minmax": (rc.MinMax(), {}),
@@ -164,20 +167,29 @@ def bench_stages(model, trial, repeats: int) -> dict[str, dict[str, float]]:
              "solve_minmax_aux": (rc.MinMax(aux=1e-2), {})}
     # recruitment problems of the real cycle (Hill), built once
     problems = [_problem(fs, trial, k) for k in frames]
+    # Frames the muscles carry without reserves, decided once by the first min/max LP
+    # (cheap); the others are solved by the frame loop's reserve fallback (timed in frame_*
+    # and the cycles). An interior-point QP spends its whole iteration budget on each of them.
+    probe = rc.Recruiter(rc.MinMax(), n=model.n_muscles, k=model.nv,
+                         m=problems[0]["B"].shape[1], raise_on_infeasible=False)
+    w_inf = rc.decomposition_weights(model.parameters.F_max, model.muscle_groups, float("inf"))
+    ok = [k for k in frames if probe.solve(weights=w_inf, **problems[k]).status
+          in ("optimal", "inaccurate")] or frames
+    out["feasible_frames"] = {"n": len(ok), "of": len(frames)}
     for label, (crit, opts) in crits.items():
         progress(f"recruitment {label}")
         rec = rc.Recruiter(crit, n=model.n_muscles, k=model.nv, m=problems[0]["B"].shape[1],
                            raise_on_infeasible=False, **opts)
         w = rc.decomposition_weights(model.parameters.F_max, model.muscle_groups,
                                      getattr(crit, "p", None) or float("inf"))
-        # frames the muscles carry without reserves (the others need the fallback solve)
-        first = {k: rec.solve(weights=w, **problems[k]) for k in frames}
-        ok = [k for k in frames if first[k].status in ("optimal", "inaccurate")]
+        first = {k: rec.solve(weights=w, **problems[k]) for k in ok}
         reps = 1 if label.endswith("_reference") else repeats
         out[label] = _stats(_time_frames(
-            lambda k, rec=rec, w=w: rec.solve(weights=w, **problems[k]), ok or frames, reps))
+            lambda k, rec=rec, w=w: rec.solve(weights=w, **problems[k]), ok, reps))
         out[label]["frames_timed"] = len(ok)
-        out[label]["inaccurate_frames"] = sum(first[k].status == "inaccurate" for k in frames)
+        out[label]["inaccurate_frames"] = sum(first[k].status == "inaccurate" for k in ok)
+        out[label]["failed_frames"] = sum(first[k].status not in ("optimal", "inaccurate")
+                                          for k in ok)
         if isinstance(crit, rc.MinMax) and crit.aux == 0.0:
             out[label]["continuation_fallbacks"] = rec._minmax.continuation_fallbacks
     naive = _naive_solver()
@@ -187,7 +199,7 @@ def bench_stages(model, trial, repeats: int) -> dict[str, dict[str, float]]:
         try:
             out["solve_p2_naive_qpsolvers"] = _stats(_time_frames(
                 lambda k: rc.solve(criterion=rc.Polynomial(2), weights=w2, solver=naive,
-                                   raise_on_infeasible=False, **problems[k]), frames,
+                                   raise_on_infeasible=False, **problems[k]), ok,
                 max(1, repeats // 2)))
         except Exception as exc:  # report, do not hide: the baseline is optional
             out["solve_p2_naive_qpsolvers"] = {"error": str(exc)}
@@ -357,6 +369,8 @@ def run(quick: bool = False, json_path: str | None = None, out_dir: str | None =
     if "opensim_ms_per_frame" in osim:
         ratios["opensim_so_vs_ours_per_frame"] = osim["opensim_ms_per_frame"] / osim[
             "ours_ms_per_frame_median"]
+    ratios["hill_numpy_vs_kernel"] = med["hill_numpy_linearization"] / med[
+        "hill_linearization"]
     result["ratios"] = ratios
     hill_extra = med["hill_linearization"] - med["constant_linearization"]
     result["budget"] = {
