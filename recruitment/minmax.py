@@ -300,9 +300,9 @@ def solve_minmax_strict(
             res = run()
         if res.status != "optimal":
             return _fail(n, m, res.z, "error", lps, solver_iters, "final LP not solved")
-        mu = res.z[n : n + m]
         # Within a band the LP's values are the consistent ones (they satisfy the equations).
         a = np.clip(res.z[ia], qp.l[ia], qp.u[ia]) if band else value.copy()
+        mu = _refine_free(sp, a, res.z[n : n + m].copy())
     else:
         mu = np.zeros(0)
         a = value.copy()
@@ -406,7 +406,7 @@ def _continuation(
             qp.g[:], qp.l[:], qp.u[:], qp.gu[:] = saved
             return None
         a = np.clip(fin.z[:n], qp.l[ia], qp.u[ia])
-        mu = fin.z[n:nx].copy()
+        mu = _refine_free(sp, a, fin.z[n:nx].copy())
     certificate_residuals(M, b, np.concatenate([a, mu]), lo0, up0, w, levels, fixed_at,
                           cert_rho, cert_c, n_cert, kkt)
     if kkt[1] > 1e-7 or kkt[2] > 1e-7 or kkt[3] > _CONTINUATION_KKT:
@@ -435,6 +435,25 @@ def _continuation(
         tuple(int(i) for i in undetermined),
         "; ".join(notes),
     )
+
+
+def _refine_free(sp: ScaledProblem, a: np.ndarray, mu: np.ndarray) -> np.ndarray:
+    """One least-squares correction of the free variables strictly inside their bounds.
+
+    The final LP meets the equations to HiGHS's feasibility tolerance in the scaled rows,
+    which is ~1e-6 N·m in the joints with the largest moment arms; the correction takes the
+    residual to round-off. Kept only if it stays within the bounds and reduces the residual.
+    """
+    r = sp.b - sp.A @ a - sp.B @ mu
+    inside = (mu > sp.free_lower + 1e-12) & (mu < sp.free_upper - 1e-12)
+    if not inside.any() or not np.any(r):
+        return mu
+    delta, *_ = np.linalg.lstsq(sp.B[:, inside], r, rcond=None)
+    new = mu.copy()
+    new[inside] += delta
+    ok = np.all(new >= sp.free_lower) and np.all(new <= sp.free_upper)
+    r_new = sp.b - sp.A @ a - sp.B @ new
+    return new if ok and np.max(np.abs(r_new)) < np.max(np.abs(r)) else mu
 
 
 def _copy_qp(qp: StandardQP) -> StandardQP:

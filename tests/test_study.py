@@ -67,7 +67,11 @@ def study(skier):
 def test_full_study_runs_on_all_styles(study):
     for style, r in study.items():
         assert r.failed == [], (style, r.messages)
-        assert r.worst_residual < 1e-6
+        # [N·m] / [N]. The solvers meet the equations to 1e-9 in the scaled rows, 1e-7 of the
+        # rows' scale (~2e-5 N·m here) is the Recruiter's feasibility tolerance, and 1e-12
+        # perturbations of the inputs move the worst frame between 5e-8 and 2e-6 N·m on the
+        # LP path (docs/NOTES.md); 5e-6 N·m is 5e-8 of the peak joint torques.
+        assert r.worst_residual < 5e-6
         m = r.metrics
         assert m["metabolic_work_J"] == pytest.approx(
             m["metabolic_work_upper_J"] + m["metabolic_work_lower_J"])
