@@ -92,7 +92,8 @@ class ProxsuiteBackend:
     """Persistent proxsuite dense QP (diagonal Hessian, primal-dual LDLT, box constraints).
 
     Options (``solver_options``): ``eps_abs`` (default 1e-10, in the scaled problem),
-    ``eps_rel`` (0), ``max_iter`` (2 000), ``eps_primal_inf`` and ``eps_dual_inf`` (1e-9),
+    ``eps_rel`` (0), ``max_iter`` (2 000), ``max_iter_in`` (20), ``eps_primal_inf`` and
+    ``eps_dual_inf`` (1e-9),
     ``verbose``; any other proxsuite setting by name.
     A run that hits ``max_iter`` with primal and dual residuals within ``100 eps_abs`` counts as
     solved (it happens on the ill-conditioned Newton models of large powers p).
@@ -107,6 +108,9 @@ class ProxsuiteBackend:
             "eps_abs": 1e-10,
             "eps_rel": 0.0,
             "max_iter": 2_000,
+            # proxsuite's default (1 500 inner iterations per outer one) let a warm-started
+            # Hill-model frame run for minutes; converged frames need < 30 in total.
+            "max_iter_in": 20,
             "eps_primal_inf": 1e-9,
             "eps_dual_inf": 1e-9,
         }
