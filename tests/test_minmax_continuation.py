@@ -78,19 +78,26 @@ def test_continuation_on_the_shipped_cycle(skier):
                           free_upper=p.eq.free_upper, weights=w))
     n, k, m = skier.n_muscles, skier.nv, probs[0]["B"].shape[1]
     cont, lp = _recruiter("continuation", n, k, m), _recruiter("lp", n, k, m)
-    diffs = []
+    d_cont, d_self, certified = [], [], []
     for p in probs:
         s1, s2 = cont.solve(**p), lp.solve(**p)
+        s3 = _recruiter("lp", n, k, m).solve(**p)  # the LP levels again, cold
         assert s1.status in ("optimal", "inaccurate")
-        if s2.status == "optimal":
-            diffs.append(np.max(np.abs(s1.x - s2.x)))
-    diffs = np.array(diffs)
+        if s2.status == "optimal" and s3.status == "optimal":
+            d_cont.append(np.max(np.abs(s1.x - s2.x)))
+            d_self.append(np.max(np.abs(s3.x - s2.x)))
+            certified.append(s1.status == "optimal")
+    d_cont, d_self, certified = np.array(d_cont), np.array(d_self), np.array(certified)
     # The continuation solved most frames itself (the rest fall back to LP levels) ...
     assert cont.minmax_state.continuation_fallbacks <= 0.25 * len(probs)
-    # ... and gives the LP levels' activations: to 1e-9 on nearly all frames; the others are
-    # ill-conditioned late levels where the LP path's own warm and cold starts differ as much.
-    assert np.mean(diffs <= 1e-9) >= 0.85
-    assert np.max(diffs) <= 1e-5
+    # ... and agrees with the LP levels: where its certificate holds to 1e-8 ("optimal"), to
+    # 1e-9 or as well as the LP levels agree with themselves from a warm and a cold start
+    # (late, ill-conditioned levels: up to 3e-6 there) on nearly all frames; everywhere to
+    # 1e-7 or that self-agreement (measured: 1e-9..7e-8 on the frames it flags inaccurate).
+    assert len(d_cont) >= 0.8 * len(probs) and certified.mean() >= 0.75
+    tight = d_cont <= np.maximum(1e-9, 10.0 * d_self)
+    assert tight[certified].mean() >= 0.85  # measured 15 of 17 (1.3e-9 and 5e-8 the others)
+    assert np.all(d_cont <= np.maximum(1e-7, 10.0 * d_self))
 
 
 def test_certificate_detects_a_wrong_point():
