@@ -388,7 +388,14 @@ def _continuation(
     a = np.clip(a, p.lower, p.upper)
     mu = x[n:].copy()
     iters = solver_iters + int(pivots)
-    if m:
+    mu = _refine_free(sp, a, mu) if m else mu
+    certificate_residuals(M, b, np.concatenate([a, mu]), lo0, up0, w, levels, fixed_at,
+                          cert_rho, cert_c, n_cert, kkt)
+    # The continuation's own free variables, corrected to the exact activations, are
+    # usually enough; otherwise (equations off by more than round-off) a final LP, as on the
+    # LP path, picks them for the exact activations.
+    need_lp = m and (kkt[1] > 1e-10 or kkt[2] > 1e-10 or kkt[3] > _CONTINUATION_KKT)
+    if need_lp:
         saved = (qp.g.copy(), qp.l.copy(), qp.u.copy(), qp.gu.copy())
         qp.g[ib] = 0.0
         qp.l[ib], qp.u[ib] = 0.0, 0.0
@@ -407,10 +414,10 @@ def _continuation(
             return None
         a = np.clip(fin.z[:n], qp.l[ia], qp.u[ia])
         mu = _refine_free(sp, a, fin.z[n:nx].copy())
-    certificate_residuals(M, b, np.concatenate([a, mu]), lo0, up0, w, levels, fixed_at,
-                          cert_rho, cert_c, n_cert, kkt)
+        certificate_residuals(M, b, np.concatenate([a, mu]), lo0, up0, w, levels, fixed_at,
+                              cert_rho, cert_c, n_cert, kkt)
     if kkt[1] > 1e-7 or kkt[2] > 1e-7 or kkt[3] > _CONTINUATION_KKT:
-        if m:
+        if need_lp:
             qp.g[:], qp.l[:], qp.u[:], qp.gu[:] = saved
         return None
     distinct: list[float] = []
