@@ -58,11 +58,13 @@ BASIC, AT_LOWER, AT_UPPER, AT_MOVING, FIXED, FREE = 0, 1, 2, 3, 4, 5
 OK, NO_BASIS, SINGULAR, PIVOT_LIMIT, NOT_FEASIBLE, NO_CERTIFICATE = 0, 1, 2, 3, 4, 5
 
 _REFACTOR = 32
+_INVERSE_TOL = 1e-6  # largest ‖B⁻¹B − I‖ of an accepted basis (the final KKT test decides)
 _PIV_REL = 1e-9
 _HARRIS = 1e-11  # feasibility tolerance of the ratio test [activation or scaled units]
 # Rates below this never block: over the whole continuation (β falls by at most β₀ ≤ 1) they
 # move a variable by less than _RATE_TOL · β₀, and at degenerate vertices they are round-off.
 _RATE_TOL = 1e-10
+_DRIFT_TOL = 1e-9  # a row no column can take over is ignored if it drifts less than this
 _SIGN_TOL = 1e-6  # wrong-sign multiplier accepted in a certificate (= the final KKT test)
 _BLAND_AFTER = 40
 
@@ -108,7 +110,7 @@ def _refactor(M, basic, Binv):
     if not _invert(B.copy(), Binv):
         return False
     # a (nearly) singular basis shows in the product, not in a cheap pivot check
-    return np.max(np.abs(Binv @ B - np.eye(k))) < 1e-8
+    return np.max(np.abs(Binv @ B - np.eye(k))) < _INVERSE_TOL
 
 
 @njit(cache=True)
@@ -385,7 +387,7 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
                     alpha[j] = 0.0
             piv_tol = _PIV_REL * max(1.0, np.max(np.abs(alpha)))
             q = _entering(alpha, state, excess, piv_tol, bland)
-        if q < 0 and abs(excess) * (beta - floor) <= _HARRIS:
+        if q < 0 and abs(excess) * (beta - floor) <= _DRIFT_TOL:
             # No column can take over, but even at this rate all the way down to the floor r
             # would cross its bound by less than the feasibility tolerance: a negligible,
             # usually round-off, coupling. Ignore r until the rates change.
@@ -412,13 +414,18 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
                 skip[p] = True
                 continue
             c = -1.0 / ssum
-            # the rows the pivot tolerance skipped must not contradict the certificate
+            # The entries the pivot tolerance skipped must not contradict the certificate; if
+            # one does, it is a real (if small) way to continue: pivot on the largest such.
+            worst, q = _SIGN_TOL, -1
             for j in range(nx):
                 sj = state[j]
                 nu = -c * alpha[j]
-                if (sj == AT_LOWER and nu > _SIGN_TOL) or (sj == FREE and abs(nu) > _SIGN_TOL) or (
-                        (sj == AT_UPPER or sj == AT_MOVING) and nu < -_SIGN_TOL):
-                    return NO_CERTIFICATE, n_cert, pivots
+                bad = nu if sj == AT_LOWER else (abs(nu) if sj == FREE else (
+                    -nu if (sj == AT_UPPER or sj == AT_MOVING) else 0.0))
+                if bad > worst:
+                    worst, q = bad, j
+        small_pivot = q >= 0 and abs(alpha[q]) <= piv_tol
+        if q < 0:
             levels[n_cert] = beta
             cert_rho[n_cert, :] = rho
             cert_c[n_cert] = c
@@ -482,7 +489,9 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
         pivots += 1
         skip[:] = False
         since_refactor += 1
-        if since_refactor >= _REFACTOR:
+        if since_refactor >= _REFACTOR or small_pivot:
+            # (after a small pivot at once: give up if the basis is too ill-conditioned for
+            # an accurate inverse)
             if not _refactor(M, basic, Binv):
                 return SINGULAR, n_cert, pivots
             since_refactor = 0

@@ -113,7 +113,10 @@ class Recruiter:
     def reset(self) -> None:
         """Forget warm-start information (the next frame starts cold)."""
         self._previous = None
-        self._minmax = MinMaxState()
+        # warm-start data only: the statistics survive a cold retry
+        self._minmax = MinMaxState(lp_count=self._minmax.lp_count,
+                                   reused_bases=self._minmax.reused_bases,
+                                   continuation_fallbacks=self._minmax.continuation_fallbacks)
         if self._backend is not None:
             self._backend.reset()
 
