@@ -191,7 +191,7 @@ def bench_stages(model, trial, repeats: int) -> dict[str, dict[str, float]]:
         out[label]["failed_frames"] = sum(first[k].status not in ("optimal", "inaccurate")
                                           for k in ok)
         if isinstance(crit, rc.MinMax) and crit.aux == 0.0:
-            out[label]["continuation_fallbacks"] = rec._minmax.continuation_fallbacks
+            out[label]["continuation_fallbacks"] = rec.minmax_state.continuation_fallbacks
     naive = _naive_solver()
     if naive is not None:
         progress(f"naive baseline {naive}")

@@ -42,9 +42,10 @@ Any failure (no crossover basis, a singular basis, the pivot limit, a refused ce
 ignored row drifting out of bounds) returns a nonzero status and the caller solves the frame
 by LP levels. :func:`certificate_residuals` evaluates every level's KKT conditions at the final
 point, independently of how it was found; the caller refuses results above its tolerance.
-Measured on the 60 frames of the shipped straight-leg cycle: median 30 ms vs 83 ms per frame
-for the LP levels, activations equal to 1e-9 on all but 2 frames (2.5e-6 there, ill-conditioned
-late levels where the LP path's own tolerance differs as much between warm and cold starts).
+Measured (``skier-pin bench``, heel-lift cycle): median 25 ms vs 78 ms per frame for the LP
+levels, 17 % of the solves handed back. Against the LP levels (tests/test_minmax_continuation.py):
+1e-9 on random problems; on the shipped frames 1e-9 or as close as the LP levels' own warm and
+cold starts (ill-conditioned late levels, up to 3e-6) on most frames, 1e-7 on all.
 """
 
 from __future__ import annotations
@@ -120,6 +121,16 @@ def _basic_values(M, b, basic, state, x, Binv):
     xb = Binv @ (b - M @ xn)
     for p in range(k):
         x[basic[p]] = xb[p]
+
+
+@njit(cache=True)
+def _fix(j, e, free, fixed_at, lo, up, x):
+    """Element j leaves the max at certificate e, fixed at its current value; returns 1."""
+    free[j] = False
+    fixed_at[j] = e
+    lo[j] = x[j]
+    up[j] = x[j]
+    return 1
 
 
 @njit(cache=True)
@@ -434,18 +445,10 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
                 if state[j] == AT_MOVING and abs(alpha[j]) / w[j] > part_tol:
                     if -c * alpha[j] / w[j] > 1e-7:
                         state[j] = FIXED
-                        free[j] = False
-                        fixed_at[j] = n_cert
-                        lo[j] = x[j]
-                        up[j] = x[j]
-                        n_free -= 1
+                        n_free -= _fix(j, n_cert, free, fixed_at, lo, up, x)
                         fixed_any = True
-            if kind == 3:  # r met its own moving bound: π_r = -c / w_r > 0
-                free[r] = False
-                fixed_at[r] = n_cert
-                lo[r] = x[r]
-                up[r] = x[r]
-                n_free -= 1
+            if kind == 3:  # r met its own moving bound: π_r = -c / w_r > 0 (r stays basic)
+                n_free -= _fix(r, n_cert, free, fixed_at, lo, up, x)
                 fixed_any = True
             if not fixed_any:
                 # round-off only: take the largest multiplier
@@ -458,11 +461,7 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
                 if jb < 0:
                     return NO_CERTIFICATE, n_cert, pivots
                 state[jb] = FIXED
-                free[jb] = False
-                fixed_at[jb] = n_cert
-                lo[jb] = x[jb]
-                up[jb] = x[jb]
-                n_free -= 1
+                n_free -= _fix(jb, n_cert, free, fixed_at, lo, up, x)
             n_cert += 1
             skip[:] = False
             continue

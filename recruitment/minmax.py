@@ -352,10 +352,11 @@ def _continuation(
     """All levels after the first LP's vertex by :func:`minmax_continuation`; None if it fails.
 
     The continuation decides the levels and who is fixed where; the activations are then
-    set exactly (``β_e / w_i``, lower bounds at the last level) and, as on the LP path, a
-    final LP gives the free variables for them. The level certificates are checked at that
-    final point (:func:`certificate_residuals`). ``qp`` is restored if anything fails, so the
-    caller can go on with the LP levels.
+    set exactly (``β_e / w_i``, lower bounds at the last level) and the continuation's free
+    variables are corrected to them by least squares (:func:`_refine_free`); if that does not
+    meet the equations to round-off, a final LP gives the free variables, as on the LP path.
+    The level certificates are checked at the final point (:func:`certificate_residuals`).
+    ``qp`` is restored if anything fails, so the caller can go on with the LP levels.
     """
     from ._homotopy import OK, certificate_residuals, minmax_continuation
 
