@@ -236,3 +236,21 @@ def test_simulate_runs_on_an_imported_model(leg):
     assert np.abs(res.muscle_force - so.force[:, :m.n_muscles]).max() < 1e-4
     assert np.abs(res.reserve - so.force[:, m.n_muscles:]).max() < 1e-4
     assert np.isfinite(res.metrics["metabolic_work_J"])
+
+
+def test_osim_trial_validation_names_the_problem():
+    """OsimTrial is a Trial without root block: the shared checks plus its own two."""
+    from skier_pin.osim.trial import OsimTrial
+
+    t = np.linspace(0.0, 0.1, 3)
+    ok = dict(name="leg", time=t, q=np.zeros((3, 2)), v=np.zeros((3, 2)), a=np.zeros((3, 2)),
+              joint_names=["hip", "knee"])
+    assert OsimTrial(**ok).root_nq == 0
+    with pytest.raises(TrialError, match="v must have 2 columns"):
+        OsimTrial(**{**ok, "v": np.zeros((3, 3))})
+    with pytest.raises(TrialError, match="q has 3 columns, expected 0"):
+        OsimTrial(**{**ok, "q": np.zeros((3, 3))})
+    with pytest.raises(TrialError, match="no poles"):
+        OsimTrial(**ok, pole_force=np.zeros((3, 2)))
+    with pytest.raises(TrialError, match="not increasing"):
+        OsimTrial(**{**ok, "time": np.array([0.0, 0.1, 0.1])})

@@ -12,8 +12,6 @@ from __future__ import annotations
 import os
 from dataclasses import dataclass
 
-import numpy as np
-
 from ..errors import TrialError
 from ..trial import Trial
 from .kinematics import motion_from_storage
@@ -24,34 +22,18 @@ from .storage import read_storage
 class OsimTrial(Trial):
     """A :class:`Trial` whose ``q`` has no root block (``q.shape[1] == len(joint_names)``)."""
 
+    root_nq: int = 0
+
     def __post_init__(self) -> None:
-        self.time = np.asarray(self.time, float)
-        n = len(self.time)
-        if n < 1:
-            raise TrialError(f"trial {self.name!r}: no frames")
-        if n > 1 and np.any(np.diff(self.time) <= 0):
-            k = int(np.flatnonzero(np.diff(self.time) <= 0)[0]) + 1
-            raise TrialError(f"trial {self.name!r}: time is not increasing at sample {k}")
-        nj = len(self.joint_names)
-        for label in ("q", "v", "a"):
-            arr = np.asarray(getattr(self, label), float)
-            if arr.ndim != 2 or arr.shape != (n, nj):
-                raise TrialError(f"trial {self.name!r}: {label} must have shape ({n}, {nj}) "
-                                 f"(one column per coordinate), got {arr.shape}")
-            bad = np.argwhere(~np.isfinite(arr))
-            if len(bad):
-                r, c = bad[0]
-                raise TrialError(f"trial {self.name!r}: {label} is not finite at sample {r}, "
-                                 f"coordinate {self.joint_names[c]}")
-            setattr(self, label, arr)
         if self.pole_force is not None:
             raise TrialError(f"trial {self.name!r}: an imported OpenSim model has no poles")
-        for frame, f in self.external.items():
-            f = np.asarray(f, float)
-            if f.shape != (n, 3):
-                raise TrialError(f"trial {self.name!r}: external force at {frame!r} must be "
-                                 f"({n}, 3), got {f.shape}")
-            self.external[frame] = f
+        super().__post_init__()
+        nj = len(self.joint_names)
+        for label in ("v", "a"):  # no root block: one velocity per coordinate
+            arr = getattr(self, label)
+            if arr.shape[1] != nj:
+                raise TrialError(f"trial {self.name!r}: {label} must have {nj} columns (one per "
+                                 f"coordinate), got shape {arr.shape}")
 
 
 def trial_from_storage(model, path: str | os.PathLike[str], filter_hz: float | None = None,
