@@ -20,6 +20,7 @@ import pinocchio as pin
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
+from test_wrapping import _EXACT as _WRAPPING_EXACT
 
 import skier_pin.paths as paths_mod
 from skier_pin import _geometry_kernel as gk
@@ -256,20 +257,10 @@ def test_wrap_rows_with_and_without_side_argument():
     _assert_same_wrap(flat)
 
 
-# p0, p1, side in the geom frame, in radii (geom at the origin, unrotated, radius 0.5)
+# p0, p1, side in the geom frame, in radii (geom at the origin, unrotated, radius 0.5):
+# the MuJoCo-checked cases of test_wrapping, plus branches only the kernel comparison covers
 _EXACT = [
-    ((2.0, 0.0, 0.0), (-4.0, 0.0, 0.0), (0.0, 3.0, 0.0)),  # antipodal through the center
-    ((2.0, 0.0, 0.0), (-4.0, 0.0, 0.0), (0.0, -3.0, 0.0)),
-    ((2.0, 1.0, 0.5), (-4.0, -2.0, -1.0), (0.0, 0.0, 3.0)),  # parallel, sphere frame seed
-    ((0.0, 2.0, 0.0), (0.0, -2.0, 0.0), (2.0, 0.0, 0.0)),
-    ((0.0, 0.0, 2.0), (0.0, 0.0, -3.0), (1.0, 1.0, 0.0)),  # along the cylinder axis
-    ((2.0, 1.0, 0.5), (4.0, 2.0, 1.0), (0.0, 0.0, 3.0)),  # same side, parallel
-    ((2.0, 0.5, 0.0), (-2.0, 0.5, 0.0), (-3.0, -0.25, 0.0)),  # side near the sector edge
-    ((1.0, 0.0, 0.0), (-3.0, 0.0, 0.0), (0.0, 2.0, 0.0)),  # p0 on the circle
-    ((2.0, 1.0, 0.0), (-2.0, 1.0, 0.0), (0.0, 2.0, 0.0)),  # segment tangent to the circle
-    ((2.0, 1.0, 0.0), (-2.0, 1.0, 0.0), (0.0, -2.0, 0.0)),
-    ((2.0, 0.5, 1.0), (-2.0, 0.5, -1.0), (0.0, 0.0, 0.0)),  # side at the center (inside)
-    ((2.0, 0.5, 1.0), (-2.0, 0.5, -1.0), (0.0, 0.5, 0.0)),  # inside, segment misses
+    *_WRAPPING_EXACT,
     ((2.0, 0.1, 0.0), (-2.0, 0.1, 0.0), (0.0, 0.2, 0.0)),  # inside, segment crosses
     ((2.0, 0.0, 0.0), (2.0, 1e-9, 0.0), (0.0, 0.1, 0.0)),  # inside, cos(G) ~ 1: default
     ((0.0, 0.0, 0.0), (-2.0, 0.0, 0.0), (0.0, 2.0, 0.0)),  # p0 at the center
