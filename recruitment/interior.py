@@ -1,0 +1,115 @@
+r"""Interior-point backend for the recruitment QPs: diagonal Hessian, box bounds, k equations.
+
+Why a solver of our own: every polynomial criterion (p = 2 directly, p ≠ 1, 2 through its Newton
+models) is ``min ½ Σ h_i z_i² + gᵀz  s.t.  E z = e,  l ≤ z ≤ u`` with a *diagonal* ``h`` and only
+k ≈ 40 equations for ≈ 450 variables. A general dense QP solver factors a 450-variable KKT
+system (proxsuite: 17-141 iterations of a dense LDLT, 32 ms per frame on the skier); here every
+interior-point iteration only forms and factors the k × k normal equations
+``E Φ⁻¹ Eᵀ`` (:mod:`recruitment._interior_kernel`, compiled). An active-set method does not
+fit: the friction-pyramid columns of the contact (four edges per point, four points per foot)
+are linearly dependent and carry no cost, so any basis is degenerate; an interior point does
+not care, it converges to the centre of the optimal face of those forces.
+
+After the interior point, the active set is read off (a bound is active where its slack is
+below its multiplier, Tapia's indicator) and the exact KKT point on it is solved for
+(:func:`recruitment._interior_kernel.polish`): an interior point approaches a degenerate bound
+(activation 0 with multiplier 0) only like √μ, ~1e-6 at μ = 1e-12. The dependent zero-cost
+columns make that KKT system singular but consistent; the correction from the interior point
+is found by regularized iterative refinement, which leaves the null space (the non-unique edge
+forces) alone; the activations, strictly convex, are unique. The polished point is kept only if
+it is feasible to 1e-10 and its bound multipliers have the right signs; then it is an exact KKT
+point of the whole QP.
+
+Infeasible frames (muscles too weak) make the iterates diverge; the solver stops at
+``|y| > 1e12`` or the iteration limit and reports "infeasible" / "max_iter" within a few
+milliseconds, and the Recruiter's phase-1 LP then decides.
+
+Only problems without general inequality rows (``n_in = 0``) are accepted: MinMaxAux (its
+``w_i a_i ≤ β`` rows) stays with proxsuite.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .standard import BackendResult, StandardQP
+
+__all__ = ["InteriorPointBackend"]
+
+_STATUS = {0: "optimal", 1: "max_iter", 2: "infeasible", 3: "error"}
+_FEAS = 1e-10  # feasibility required from the polished point (scaled problem)
+
+
+class InteriorPointBackend:
+    """Compiled Mehrotra interior point + active-set polish for QPs with ``n_in = 0``.
+
+    Options (``solver_options``): ``polish_mu`` (1e-8: mean complementarity, relative, from
+    which every iterate's active set is tried by the polish), ``tol`` (1e-12: relative primal,
+    dual and complementarity tolerance at which an unpolished run stops), ``max_iter`` (60).
+    Stateless between calls (an interior point gains little from a warm start).
+    """
+
+    name = "interior"
+
+    def __init__(self, options: Mapping[str, Any] | None = None) -> None:
+        opts = {"tol": 1e-12, "polish_mu": 1e-8, "max_iter": 60}
+        unknown = set(options or {}) - set(opts)
+        if unknown:
+            raise ValueError(
+                f"unknown interior-point option(s) {sorted(unknown)}; valid: {sorted(opts)}"
+            )
+        opts.update(options or {})
+        self.tol = float(opts["tol"])
+        self.max_iter = int(opts["max_iter"])
+        self.polish_mu = float(opts["polish_mu"])
+        self._trace = np.zeros((0, 4))
+
+    def trace(self, qp: StandardQP) -> np.ndarray:
+        """Per-iteration primal/dual residual, μ and step of solving ``qp`` (diagnostics)."""
+        self._trace = np.full((self.max_iter, 4), np.nan)
+        try:
+            self.solve(qp)
+            return self._trace
+        finally:
+            self._trace = np.zeros((0, 4))
+
+    def reset(self) -> None:
+        pass
+
+    def solve(self, qp: StandardQP) -> BackendResult:
+        if qp.n_in:
+            raise ValueError(
+                "the interior-point backend solves QPs without inequality rows (n_in = 0); "
+                "use solver='proxsuite' for this criterion"
+            )
+        from ._interior_kernel import csc, interior_point
+
+        fixed = qp.l == qp.u
+        act = np.flatnonzero(~fixed)
+        ptr, rows, vals = csc(np.ascontiguousarray(qp.E.T[act]))
+        e = np.ascontiguousarray(qp.e - qp.E[:, fixed] @ qp.l[fixed])
+        h, g = qp.h[act], qp.g[act]
+        lo, up = qp.l[act], qp.u[act]
+        na = act.size
+        z, zl, zu, y = np.empty(na), np.empty(na), np.empty(na), np.empty(qp.n_eq)
+        zp, yp, grad = np.empty(na), np.empty(qp.n_eq), np.empty(na)
+        at_l, at_u = np.zeros(na, dtype=bool), np.zeros(na, dtype=bool)
+        code, iters, polished = interior_point(
+            h, g, ptr, rows, vals, e, lo, up, self.tol, self.polish_mu, self.max_iter,
+            z, y, zl, zu, self._trace, zp, yp, grad, at_l, at_u)
+        status = _STATUS[int(code)]
+        zfull = qp.l.copy()
+        nu = np.zeros(qp.nz)
+        if polished:
+            zfull[act] = zp
+            nu[act] = np.where(at_l | at_u, -grad, 0.0)
+        else:
+            zfull[act], yp = z, y
+            nu[act] = zu - zl
+        # fixed variables (l = u): their multiplier closes stationarity exactly
+        f = np.flatnonzero(fixed)
+        nu[f] = -(qp.h[f] * zfull[f] + qp.g[f] - qp.E[:, f].T @ yp)
+        return BackendResult(zfull, -yp, np.zeros(0), nu, status, int(iters))
