@@ -112,6 +112,111 @@ def _lu_solve(A, piv, b):
 
 
 @njit(cache=True, error_model="numpy")
+def _factor(K, k, nZ, L, X, M, pivM):
+    """Factor the Newton matrix ``[[S, B], [Bᵀ, 0]]`` (S = K[:k,:k], B = K[:k, k:]).
+
+    Augmented form: ``S_γ = S + γBBᵀ + δI`` is positive definite (a row without any
+    positive-curvature column, e.g. a pole hinge, is covered by its driver's column in B), so
+    it has a Cholesky factor L; then ``X = S_γ⁻¹B`` and the small ``M = BᵀX`` (LU). About
+    four times cheaper than a pivoted LU of the whole matrix. ``γ`` scales BBᵀ to S; ``δ`` =
+    1e-14·max diag only guards all-zero rows (0 = 0 equations). False if S_γ is not
+    numerically positive definite.
+    """
+    dmax = 0.0
+    for r in range(k):
+        dmax = max(dmax, K[r, r])
+    bmax = 0.0
+    for r in range(k):
+        for q in range(nZ):
+            bmax = max(bmax, abs(K[r, k + q]))
+    gamma = max(dmax, 1.0) / max(bmax * bmax, 1e-300) if nZ else 0.0
+    delta = 1e-14 * max(dmax, 1.0)
+    for r in range(k):
+        for q in range(r + 1):
+            v = K[r, q]
+            for j in range(nZ):
+                v += gamma * K[r, k + j] * K[q, k + j]
+            L[r, q] = v
+        L[r, r] += delta
+    # Cholesky, lower, in place
+    for j in range(k):
+        v = L[j, j]
+        for q in range(j):
+            v -= L[j, q] * L[j, q]
+        if not v > 0.0 or not np.isfinite(v):
+            return False
+        d = np.sqrt(v)
+        L[j, j] = d
+        for r in range(j + 1, k):
+            v = L[r, j]
+            for q in range(j):
+                v -= L[r, q] * L[j, q]
+            L[r, j] = v / d
+    for j in range(nZ):
+        X[:, j] = _chol_solve(L, K[:k, k + j].copy())
+    for a in range(nZ):
+        for b in range(nZ):
+            v = 0.0
+            for r in range(k):
+                v += K[r, k + a] * X[r, b]
+            M[a, b] = v
+    return _lu(M, pivM) if nZ else True
+
+
+@njit(cache=True, error_model="numpy")
+def _chol_solve(L, b):
+    k = b.size
+    x = b
+    for r in range(k):
+        v = x[r]
+        for q in range(r):
+            v -= L[r, q] * x[q]
+        x[r] = v / L[r, r]
+    for r in range(k - 1, -1, -1):
+        v = x[r]
+        for q in range(r + 1, k):
+            v -= L[q, r] * x[q]
+        x[r] = v / L[r, r]
+    return x
+
+
+@njit(cache=True, error_model="numpy")
+def _solve_factored(K, k, nZ, L, X, M, pivM, rhs):
+    """Solve with :func:`_factor`'s factors: ``x = S_γ⁻¹(f + γBg) − Xw``, ``Mw = Bᵀt − g``."""
+    dmax = 0.0
+    for r in range(k):
+        dmax = max(dmax, K[r, r])
+    bmax = 0.0
+    for r in range(k):
+        for q in range(nZ):
+            bmax = max(bmax, abs(K[r, k + q]))
+    gamma = max(dmax, 1.0) / max(bmax * bmax, 1e-300) if nZ else 0.0
+    f = rhs[:k].copy()
+    for r in range(k):
+        for j in range(nZ):
+            f[r] += gamma * K[r, k + j] * rhs[k + j]
+    t = _chol_solve(L, f)
+    out = np.empty(k + nZ)
+    if nZ:
+        bt = np.empty(nZ)
+        for j in range(nZ):
+            v = -rhs[k + j]
+            for r in range(k):
+                v += K[r, k + j] * t[r]
+            bt[j] = v
+        w = _lu_solve(M, pivM, bt)
+        for r in range(k):
+            v = t[r]
+            for j in range(nZ):
+                v -= X[r, j] * w[j]
+            out[r] = v
+        out[k:] = w
+    else:
+        out[:k] = t
+    return out
+
+
+@njit(cache=True, error_model="numpy")
 def _matvec(ptr, rows, vals, x, k):
     out = np.zeros(k)
     for j in range(ptr.size - 1):
@@ -155,20 +260,105 @@ def _normal(ptr, rows, vals, d, use, K):
 
 
 @njit(cache=True, error_model="numpy")
-def _max_step(v, dv, mask):
+def _grad_hess(h, g, c, p, z, grad, hess):
+    """Gradient and curvature of ``½ h z² + g z + c |z|^p`` (elementwise, ``c ≥ 0``, p > 1).
+
+    At ``z = 0`` with ``p < 2`` the curvature is infinite; 1e300 stands for it (the variable is
+    then frozen in the Newton step, as the barrier would have it).
+    """
+    for i in range(z.size):
+        gi = h[i] * z[i] + g[i]
+        hi = h[i]
+        if c[i] > 0.0:
+            a = abs(z[i])
+            sgn = 1.0 if z[i] >= 0.0 else -1.0
+            gi += c[i] * p * sgn * a ** (p - 1.0)
+            if a > 0.0 or p >= 2.0:
+                hi += min(c[i] * p * (p - 1.0) * a ** (p - 2.0), 1e300)
+            else:
+                hi = 1e300
+        grad[i] = gi
+        hess[i] = hi
+
+
+@njit(cache=True, error_model="numpy")
+def _pairs(ptr, rows, vals, use, n):
+    """The products ``E_rj E_qj`` (r ≥ q) of the columns ``use``, with their place in a
+    (n × n) matrix; ``start[j]:start[j+1]`` are column j's. ``E diag(d) Eᵀ`` is then one
+    streaming pass (:func:`_normal_pairs`), 1.5 times faster than walking the columns."""
+    nz = ptr.size - 1
+    start = np.zeros(nz + 1, dtype=np.int64)
+    for j in range(nz):
+        m = ptr[j + 1] - ptr[j] if use[j] else 0
+        start[j + 1] = start[j] + m * (m + 1) // 2
+    flat = np.empty(start[nz], dtype=np.int32)
+    prod = np.empty(start[nz])
+    t = 0
+    for j in range(nz):
+        if not use[j]:
+            continue
+        for p in range(ptr[j], ptr[j + 1]):
+            for q in range(ptr[j], p + 1):
+                flat[t] = rows[p] * n + rows[q]
+                prod[t] = vals[p] * vals[q]
+                t += 1
+    return flat, prod, start
+
+
+@njit(cache=True, error_model="numpy")
+def _normal_pairs(flat, prod, start, d, K, k):
+    """``K[:k, :k] = E diag(d) Eᵀ`` from :func:`_pairs` (lower triangle, then mirrored)."""
+    n = K.shape[0]
+    Kf = K.reshape(n * n)
+    for r in range(k):
+        for q in range(r + 1):
+            Kf[r * n + q] = 0.0
+    for j in range(start.size - 1):
+        dj = d[j]
+        for t in range(start[j], start[j + 1]):
+            Kf[flat[t]] += dj * prod[t]
+    for r in range(k):
+        for q in range(r):
+            K[q, r] = K[r, q]
+
+
+@njit(cache=True, error_model="numpy")
+def _matvec_into(ptr, rows, vals, x, out):
+    out[:] = 0.0
+    for j in range(ptr.size - 1):
+        xj = x[j]
+        for p in range(ptr[j], ptr[j + 1]):
+            out[rows[p]] += vals[p] * xj
+
+
+@njit(cache=True, error_model="numpy")
+def _rmatvec_into(ptr, rows, vals, y, out):
+    for j in range(ptr.size - 1):
+        s = 0.0
+        for p in range(ptr[j], ptr[j + 1]):
+            s += vals[p] * y[rows[p]]
+        out[j] = s
+
+
+@njit(cache=True, error_model="numpy")
+def _max_step(v, dv, mask, sign):
+    """Largest ``a ≤ 1`` with ``v + a·sign·dv ≥ 0`` on ``mask`` (divides only on a new min)."""
     a = 1.0
     for i in range(v.size):
-        if mask[i] and dv[i] < 0.0:
-            r = -v[i] / dv[i]
-            if r < a:
-                a = r
+        d = sign * dv[i]
+        if mask[i] and d < 0.0 and v[i] < -a * d:
+            a = -v[i] / d
     return a
 
 
 @njit(cache=True, error_model="numpy")
-def interior_point(h, g, ptr, rows, vals, e, l, u, tol, polish_mu, max_iter, z, y, zl, zu,
-                   trace, out_z, out_y, out_grad, at_l, at_u):
+def interior_point(h, g, c, pw, ptr, rows, vals, e, l, u, tol, polish_mu, max_iter, z, y, zl,
+                   zu, trace, out_z, out_y, out_grad, at_l, at_u):
     """Interior point, polished; returns ``(status, iterations, polished)``.
+
+    Objective ``Σ ½ h_i z_i² + g_i z_i + c_i |z_i|^p`` (``c = 0``: the QP of the module
+    docstring); a power term only changes the gradient and the curvature in Φ, evaluated at
+    the iterate (a primal-dual Newton method for a separable convex objective).
 
     ``z, y, zl, zu`` receive the interior-point iterate. Once ``μ ≤ polish_mu·scale`` every
     iterate's active set (Tapia's indicator: slack below multiplier) is handed to
@@ -180,23 +370,35 @@ def interior_point(h, g, ptr, rows, vals, e, l, u, tol, polish_mu, max_iter, z, 
     step length (diagnostics; pass a (0, 4) array to skip).
 
     Stops when the primal residual is below ``tol·max(1, ‖e‖∞)``, the dual residual below
-    ``tol·max(1, ‖g‖∞, ‖h‖∞)`` and the mean complementarity below ``tol·max(1, ‖g‖∞, ‖h‖∞)``.
+    ``tol·max(1, ‖g‖∞, ‖h‖∞)`` and the mean complementarity below ``tol·max(1, ‖g‖∞, ‖h‖∞)``,
+    or with residuals up to 1e3 times those once μ is 1e3 times below its tolerance.
     """
     k, nz = e.size, h.size
     hl = np.isfinite(l)
     hu = np.isfinite(u)
-    zmask = (h <= 0.0) & ~hl & ~hu
+    zmask = (h <= 0.0) & (c <= 0.0) & ~hl & ~hu
+    nonlinear = np.any(c > 0.0)
+    flat, prod, pcol = _pairs(ptr, rows, vals, ~zmask, k + int(np.sum(zmask)))
+    ety = np.zeros(nz)
+    ez = np.zeros(k)
+    rd = np.zeros(nz)
+    rp = np.zeros(k)
+    tmp = np.zeros(nz)
+    last_l = np.zeros(nz, dtype=np.bool_)
+    last_u = np.zeros(nz, dtype=np.bool_)
+    tried = False
+    grad = np.zeros(nz)
+    hess = np.zeros(nz)
     nZ = 0
     for i in range(nz):
         if zmask[i]:
             nZ += 1
     zidx = np.empty(nZ, dtype=np.int64)
-    c = 0
+    cnt = 0
     for i in range(nz):
         if zmask[i]:
-            zidx[c] = i
-            c += 1
-    use = ~zmask
+            zidx[cnt] = i
+            cnt += 1
     nb = 0
     for i in range(nz):
         nb += int(hl[i]) + int(hu[i])
@@ -205,11 +407,14 @@ def interior_point(h, g, ptr, rows, vals, e, l, u, tol, polish_mu, max_iter, z, 
         scale_e = max(scale_e, abs(e[r]))
     scale_g = 1.0
     for i in range(nz):
-        scale_g = max(scale_g, abs(g[i]), h[i])
+        scale_g = max(scale_g, abs(g[i]), h[i], c[i] * pw)
     tp = tol * scale_e
     td = tol * scale_g
     K = np.zeros((k + nZ, k + nZ))
-    piv = np.zeros(k + nZ, dtype=np.int64)
+    Lf = np.zeros((k, k))
+    Xf = np.zeros((k, nZ))
+    Mf = np.zeros((nZ, nZ))
+    pivM = np.zeros(nZ, dtype=np.int64)
     # --- starting point: least-norm correction of the box centres, then into the interior
     ctr = np.zeros(nz)
     for i in range(nz):
@@ -247,8 +452,9 @@ def interior_point(h, g, ptr, rows, vals, e, l, u, tol, polish_mu, max_iter, z, 
         elif hu[i] and not hl[i]:
             z[i] = min(z[i], u[i]) - shift
     mu0 = 0.0
+    _grad_hess(h, g, c, pw, z, grad, hess)
     for i in range(nz):
-        mu0 += abs(h[i] * z[i] + g[i])
+        mu0 += abs(grad[i])
     mu0 = 0.1 * (1.0 + mu0 / max(nz, 1))
     for i in range(nz):
         zl[i] = mu0 / (z[i] - l[i]) if hl[i] else 0.0
@@ -257,6 +463,8 @@ def interior_point(h, g, ptr, rows, vals, e, l, u, tol, polish_mu, max_iter, z, 
     # --- iterations
     sl = np.ones(nz)
     su = np.ones(nz)
+    isl = np.ones(nz)
+    isu = np.ones(nz)
     rhs = np.empty(k + nZ)
     dz = np.zeros(nz)
     dy = np.zeros(k)
@@ -272,8 +480,15 @@ def interior_point(h, g, ptr, rows, vals, e, l, u, tol, polish_mu, max_iter, z, 
         for i in range(nz):
             sl[i] = z[i] - l[i] if hl[i] else 1.0
             su[i] = u[i] - z[i] if hu[i] else 1.0
-        rd = h * z + g - _rmatvec(ptr, rows, vals, y) - zl + zu
-        rp = e - _matvec(ptr, rows, vals, z, k)
+            isl[i] = 1.0 / sl[i]  # divisions once per iteration: they dominated the loops
+            isu[i] = 1.0 / su[i]
+        _grad_hess(h, g, c, pw, z, grad, hess)
+        _rmatvec_into(ptr, rows, vals, y, ety)
+        _matvec_into(ptr, rows, vals, z, ez)
+        for i in range(nz):
+            rd[i] = grad[i] - ety[i] - zl[i] + zu[i]
+        for r in range(k):
+            rp[r] = e[r] - ez[r]
         mu = 0.0
         for i in range(nz):
             if hl[i]:
@@ -286,13 +501,26 @@ def interior_point(h, g, ptr, rows, vals, e, l, u, tol, polish_mu, max_iter, z, 
             trace[it, 1] = np.max(np.abs(rd))
             trace[it, 2] = mu
         if mu <= polish_mu * scale_g:
+            same = tried
             for i in range(nz):
-                at_l[i] = hl[i] and sl[i] < zl[i]
-                at_u[i] = hu[i] and su[i] < zu[i] and not at_l[i]
-            if polish(h, g, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y,
-                      out_grad):
-                return OPTIMAL, it, True
-        if np.max(np.abs(rp)) <= tp and np.max(np.abs(rd)) <= td and mu <= td:
+                al = hl[i] and sl[i] < zl[i]
+                au = hu[i] and su[i] < zu[i] and not al
+                if al != last_l[i] or au != last_u[i]:
+                    same = False
+                last_l[i], last_u[i] = al, au
+            # a guess that failed once fails again (the polish starts from it, not from z)
+            if not same:
+                tried = True
+                at_l[:] = last_l
+                at_u[:] = last_u
+                if polish(h, g, c, pw, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y,
+                          out_grad):
+                    return OPTIMAL, it, True
+        pr, du = np.max(np.abs(rp)), np.max(np.abs(rd))
+        # converged; or μ at round-off while ill-conditioning (curvatures spread over 1e8)
+        # keeps the residuals a little above tol: the caller's KKT check decides
+        if (pr <= tp and du <= td and mu <= td) or (
+                mu <= 1e-3 * td and pr <= 1e3 * tp and du <= 1e3 * td):
             status = OPTIMAL
             break
         if np.max(np.abs(y)) > _DIVERGE * scale_g or np.max(np.abs(z)) > _DIVERGE * scale_e:
@@ -301,15 +529,15 @@ def interior_point(h, g, ptr, rows, vals, e, l, u, tol, polish_mu, max_iter, z, 
         for i in range(nz):
             if zmask[i]:
                 continue
-            phi = h[i]
+            phi = hess[i]
             if hl[i]:
-                phi += zl[i] / sl[i]
+                phi += zl[i] * isl[i]
             if hu[i]:
-                phi += zu[i] / su[i]
+                phi += zu[i] * isu[i]
             if not phi > 0.0:
                 return SINGULAR, it, False
             phiinv[i] = 1.0 / phi
-        _normal(ptr, rows, vals, phiinv, use, K)
+        _normal_pairs(flat, prod, pcol, phiinv, K, k)
         for jj in range(nZ):
             j = zidx[jj]
             for r in range(k):
@@ -320,7 +548,7 @@ def interior_point(h, g, ptr, rows, vals, e, l, u, tol, polish_mu, max_iter, z, 
                 K[k + jj, rows[p]] = vals[p]
             for q in range(nZ):
                 K[k + jj, k + q] = 0.0
-        if not _lu(K, piv):
+        if not _factor(K, k, nZ, Lf, Xf, Mf, pivM):
             return SINGULAR, it, False
         for corrector in range(2):
             if corrector == 0:
@@ -329,8 +557,8 @@ def interior_point(h, g, ptr, rows, vals, e, l, u, tol, polish_mu, max_iter, z, 
                     ru[i] = -su[i] * zu[i] if hu[i] else 0.0
             else:
                 # σ from the affine step (Mehrotra's heuristic)
-                ap = min(_max_step(sl, dz, hl), _max_step(su, -dz, hu))
-                ad = min(_max_step(zl, dzl, hl), _max_step(zu, dzu, hu))
+                ap = min(_max_step(sl, dz, hl, 1.0), _max_step(su, dz, hu, -1.0))
+                ad = min(_max_step(zl, dzl, hl, 1.0), _max_step(zu, dzu, hu, 1.0))
                 a = min(ap, ad)
                 mu_aff = 0.0
                 for i in range(nz):
@@ -340,34 +568,43 @@ def interior_point(h, g, ptr, rows, vals, e, l, u, tol, polish_mu, max_iter, z, 
                         mu_aff += (su[i] - a * dz[i]) * (zu[i] + a * dzu[i])
                 mu_aff /= max(nb, 1)
                 sigma = (mu_aff / mu) ** 3 if mu > 0.0 else 0.0
+                target = sigma * mu
+                if nonlinear:
+                    # a power term's dual residual closes only as fast as Newton converges on
+                    # it; without this floor μ reached 1e-19 at a dual residual of 1e-4 (p = 5)
+                    # and the iterates stuck to the bounds
+                    target = max(target, 0.1 * min(mu, du))
                 for i in range(nz):
-                    rl[i] = sigma * mu - sl[i] * zl[i] - dz[i] * dzl[i] if hl[i] else 0.0
-                    ru[i] = sigma * mu - su[i] * zu[i] + dz[i] * dzu[i] if hu[i] else 0.0
+                    rl[i] = target - sl[i] * zl[i] - dz[i] * dzl[i] if hl[i] else 0.0
+                    ru[i] = target - su[i] * zu[i] + dz[i] * dzu[i] if hu[i] else 0.0
             for i in range(nz):
                 v = -rd[i]
                 if hl[i]:
-                    v += rl[i] / sl[i]
+                    v += rl[i] * isl[i]
                 if hu[i]:
-                    v -= ru[i] / su[i]
+                    v -= ru[i] * isu[i]
                 rz[i] = v
-            tmp = np.where(zmask, 0.0, phiinv * rz)
-            rhs[:k] = rp - _matvec(ptr, rows, vals, tmp, k)
+            for i in range(nz):
+                tmp[i] = 0.0 if zmask[i] else phiinv[i] * rz[i]
+            _matvec_into(ptr, rows, vals, tmp, ez)
+            for r in range(k):
+                rhs[r] = rp[r] - ez[r]
             for jj in range(nZ):
                 rhs[k + jj] = -rz[zidx[jj]]
-            sol = _lu_solve(K, piv, rhs)
+            sol = _solve_factored(K, k, nZ, Lf, Xf, Mf, pivM, rhs)
             if not np.all(np.isfinite(sol)):
                 return SINGULAR, it, False
             dy[:] = sol[:k]
-            ety = _rmatvec(ptr, rows, vals, dy)
+            _rmatvec_into(ptr, rows, vals, dy, ety)
             for i in range(nz):
                 dz[i] = phiinv[i] * (rz[i] + ety[i]) if not zmask[i] else 0.0
             for jj in range(nZ):
                 dz[zidx[jj]] = sol[k + jj]
             for i in range(nz):
-                dzl[i] = (rl[i] - zl[i] * dz[i]) / sl[i] if hl[i] else 0.0
-                dzu[i] = (ru[i] + zu[i] * dz[i]) / su[i] if hu[i] else 0.0
-        ap = min(_max_step(sl, dz, hl), _max_step(su, -dz, hu))
-        ad = min(_max_step(zl, dzl, hl), _max_step(zu, dzu, hu))
+                dzl[i] = (rl[i] - zl[i] * dz[i]) * isl[i] if hl[i] else 0.0
+                dzu[i] = (ru[i] + zu[i] * dz[i]) * isu[i] if hu[i] else 0.0
+        ap = min(_max_step(sl, dz, hl, 1.0), _max_step(su, dz, hu, -1.0))
+        ad = min(_max_step(zl, dzl, hl, 1.0), _max_step(zu, dzu, hu, 1.0))
         # one step length for primal and dual: the dual residual of a QP couples both
         a = min(1.0, _STEP * min(ap, ad))
         if it < trace.shape[0]:
@@ -456,7 +693,13 @@ def _kkt_on(h, g, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y, out_
         if not np.all(np.isfinite(dx)):
             return False
         x += dx
-    if np.max(np.abs(rhs - K @ x)) > 1e-12 * scale:
+    kx = 0.0
+    for r in range(n):
+        for q in range(n):
+            kx = max(kx, abs(K[r, q]))
+    # relative to the terms that cancel: with curvatures spread over 1e8 (Newton models of
+    # large powers) ‖K‖‖x‖ can exceed ‖rhs‖ by orders of magnitude
+    if np.max(np.abs(rhs - K @ x)) > 1e-12 * max(scale, kx * np.max(np.abs(x))):
         return False
     out_y[:] = x[:k]
     ety = _rmatvec(ptr, rows, vals, out_y)
@@ -469,27 +712,60 @@ def _kkt_on(h, g, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y, out_
 
 
 @njit(cache=True, error_model="numpy")
-def polish(h, g, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y, out_grad):
+def polish(h, g, c, pw, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y, out_grad):
     """Exact KKT point near ``(z, y)`` from a guessed active set; True if one was found.
 
     A few passes of a primal-dual active-set correction of the guess: variables that come out
     beyond a bound are put on it, active bounds whose multiplier has the wrong sign are freed,
-    and the KKT system is solved again (:func:`_kkt_on`). Accepted when nothing changes: the
-    point is within 1e-12 of its bounds (relative to their size), meets the equations to
-    1e-12 relative, and the bound multipliers have the right sign to 1e-9 relative -- an exact
-    KKT point of the whole QP up to round-off. ``at_l``/``at_u`` are updated in place.
+    and the KKT system is solved again (:func:`_kkt_on`). With a power term (``c ≠ 0``) each
+    pass is Newton's method on the active set (the objective's second-order model at the
+    current point, up to 8 steps, quadratically convergent from the interior-point iterate).
+    Accepted when nothing changes: the point is within 1e-12 of its bounds (relative to their
+    size), meets the equations to 1e-10 relative (the polish of :mod:`recruitment.polish` uses
+    the same), and the bound multipliers of the true gradient have the right sign to 1e-9
+    relative -- an exact KKT point of the whole problem up to round-off. ``at_l``/``at_u`` are
+    updated in place.
     """
     k, nz = e.size, h.size
+    power = False
+    for i in range(nz):
+        if c[i] > 0.0:
+            power = True
     scale_e = 1.0
     for q in range(k):
         scale_e = max(scale_e, abs(e[q]))
-    for _ in range(4):
-        if not _kkt_on(h, g, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y,
-                       out_grad):
-            return False
+    grad = np.zeros(nz)
+    hess = np.zeros(nz)
+    heff = h.copy()
+    geff = g.copy()
+    zc = z.copy()
+    yc = y.copy()
+    released = np.zeros(nz, dtype=np.bool_)
+    for _ in range(5):
+        for _newton in range(8 if power else 1):
+            if power:
+                _grad_hess(h, g, c, pw, zc, grad, hess)
+                for i in range(nz):
+                    heff[i] = hess[i] if hess[i] < 1e300 else 0.0
+                    geff[i] = grad[i] - heff[i] * zc[i]
+            if not _kkt_on(heff, geff, ptr, rows, vals, e, l, u, zc, yc, at_l, at_u, out_z,
+                           out_y, out_grad):
+                return False
+            step = 0.0
+            size = 1.0
+            for i in range(nz):
+                step = max(step, abs(out_z[i] - zc[i]))
+                size = max(size, abs(out_z[i]))
+            zc[:] = out_z
+            yc[:] = out_y
+            if step <= 1e-14 * size:
+                break
+        if power:
+            _grad_hess(h, g, c, pw, out_z, grad, hess)
+            out_grad[:] = grad - _rmatvec(ptr, rows, vals, out_y)
         gs = 1.0
         for i in range(nz):
-            gs = max(gs, abs(g[i]), abs(out_grad[i]) if (at_l[i] or at_u[i]) else 0.0)
+            gs = max(gs, abs(g[i]), c[i] * pw, abs(out_grad[i]) if (at_l[i] or at_u[i]) else 0.0)
         sign_tol = 1e-9 * gs
         changed = False
         for i in range(nz):
@@ -498,11 +774,20 @@ def polish(h, g, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y, out_g
             if at_l[i]:
                 if out_grad[i] < -sign_tol:
                     at_l[i] = False
+                    released[i] = True
                     changed = True
             elif at_u[i]:
                 if out_grad[i] > sign_tol:
                     at_u[i] = False
+                    released[i] = True
                     changed = True
+            elif (power and c[i] > 0.0 and not released[i] and np.isfinite(l[i])
+                  and out_z[i] - l[i] <= 1e-6 * max(1.0, abs(l[i]))):
+                # p > 2: an element whose optimum is its bound with a zero multiplier has
+                # no curvature there, Newton only halves its distance per step; take it to
+                # the bound (freed again above if its multiplier disagrees)
+                at_l[i] = True
+                changed = True
             elif out_z[i] < l[i] - tl:
                 at_l[i] = True
                 changed = True
@@ -515,5 +800,5 @@ def polish(h, g, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y, out_g
             for i in range(nz):
                 out_z[i] = min(max(out_z[i], l[i]), u[i])
             rp = e - _matvec(ptr, rows, vals, out_z, k)
-            return np.max(np.abs(rp)) <= 1e-12 * scale_e
+            return np.max(np.abs(rp)) <= 1e-10 * scale_e
     return False

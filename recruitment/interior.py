@@ -53,6 +53,7 @@ class InteriorPointBackend:
     """
 
     name = "interior"
+    polishes = True  # results are exact KKT points already; callers skip their own polish
 
     def __init__(self, options: Mapping[str, Any] | None = None) -> None:
         opts = {"tol": 1e-12, "polish_mu": 1e-8, "max_iter": 60}
@@ -80,6 +81,15 @@ class InteriorPointBackend:
         pass
 
     def solve(self, qp: StandardQP) -> BackendResult:
+        return self.solve_separable(qp, np.zeros(qp.nz), 2.0)
+
+    def solve_separable(self, qp: StandardQP, c: np.ndarray, power: float) -> BackendResult:
+        """``qp`` with ``Σ c_i |z_i|^power`` added to its objective (``c ≥ 0``, power > 1).
+
+        The polynomial criteria in one interior-point run instead of a sequence of Newton QPs
+        (:func:`recruitment.polynomial.solve_power`). Multipliers in the convention of
+        :mod:`recruitment.standard` with the gradient of the whole objective.
+        """
         if qp.n_in:
             raise ValueError(
                 "the interior-point backend solves QPs without inequality rows (n_in = 0); "
@@ -91,15 +101,15 @@ class InteriorPointBackend:
         act = np.flatnonzero(~fixed)
         ptr, rows, vals = csc(np.ascontiguousarray(qp.E.T[act]))
         e = np.ascontiguousarray(qp.e - qp.E[:, fixed] @ qp.l[fixed])
-        h, g = qp.h[act], qp.g[act]
+        h, g, cc = qp.h[act], qp.g[act], np.ascontiguousarray(c[act], dtype=float)
         lo, up = qp.l[act], qp.u[act]
         na = act.size
         z, zl, zu, y = np.empty(na), np.empty(na), np.empty(na), np.empty(qp.n_eq)
         zp, yp, grad = np.empty(na), np.empty(qp.n_eq), np.empty(na)
         at_l, at_u = np.zeros(na, dtype=bool), np.zeros(na, dtype=bool)
         code, iters, polished = interior_point(
-            h, g, ptr, rows, vals, e, lo, up, self.tol, self.polish_mu, self.max_iter,
-            z, y, zl, zu, self._trace, zp, yp, grad, at_l, at_u)
+            h, g, cc, float(power), ptr, rows, vals, e, lo, up, self.tol, self.polish_mu,
+            self.max_iter, z, y, zl, zu, self._trace, zp, yp, grad, at_l, at_u)
         status = _STATUS[int(code)]
         zfull = qp.l.copy()
         nu = np.zeros(qp.nz)
@@ -111,5 +121,7 @@ class InteriorPointBackend:
             nu[act] = zu - zl
         # fixed variables (l = u): their multiplier closes stationarity exactly
         f = np.flatnonzero(fixed)
-        nu[f] = -(qp.h[f] * zfull[f] + qp.g[f] - qp.E[:, f].T @ yp)
+        zf = zfull[f]
+        gf = qp.h[f] * zf + qp.g[f] + c[f] * power * np.sign(zf) * np.abs(zf) ** (power - 1.0)
+        nu[f] = -(gf - qp.E[:, f].T @ yp)
         return BackendResult(zfull, -yp, np.zeros(0), nu, status, int(iters))

@@ -35,6 +35,12 @@ feasible primal still gives a usable (inexact Newton) step.
 Every QP result is polished on its active set (:mod:`recruitment.polish`), so each Newton step
 is exact for its model whatever the backend's tolerance.
 
+Direct path: a backend that takes the power terms itself (the interior point,
+:meth:`recruitment.interior.InteriorPointBackend.solve_separable`) solves the whole criterion in
+one run -- its Newton steps are the barrier problem's, not a sequence of QPs -- and its result
+is accepted under the same KKT test as the Newton iteration's; otherwise (a failed or
+inaccurate run) the Newton QPs below are solved with the same backend.
+
 Starting point: the previous frame's solution (Recruiter warm start; that first model, whose
 step is taken in full because the start is not feasible for the new frame, uses for p > 2 the
 curvature at ``max(a, mean a)`` so that elements at 0 do not absorb the whole change), else the
@@ -102,6 +108,12 @@ def _snap(z: np.ndarray, nu: np.ndarray, lo: np.ndarray, up: np.ndarray, n: int)
     return z
 
 
+def _polished(qp: StandardQP, backend: Backend) -> BackendResult:
+    """The backend's QP result, polished on its active set unless the backend already does."""
+    res = backend.solve(qp)
+    return res if getattr(backend, "polishes", False) else polish(qp, res)
+
+
 def _usable(qp: StandardQP, res: BackendResult) -> bool:
     """An unconverged QP iterate that is still a feasible point, hence a usable Newton step.
 
@@ -155,11 +167,44 @@ def solve_quadratic(sp: ScaledProblem, backend: Backend) -> Outcome:
     p = sp.original
     n, m = p.n, p.m
     qp = _base_qp(sp, np.concatenate([2.0 * p.weights, 2.0 * sp.cost2]), np.zeros(n + m))
-    res = polish(qp, backend.solve(qp))
+    res = _polished(qp, backend)
     if res.status != "optimal":
         return _failed(sp, res.z, res.status, 1, res.iterations, "QP not solved")
     z = np.clip(res.z, qp.l, qp.u)
     kkt = kkt_residuals(qp, z, res.y, res.y_in, res.nu)
+    return Outcome(z[:n], z[n:], "optimal", 1, res.iterations, kkt)
+
+
+def _gradient(z: np.ndarray, n: int, w: np.ndarray, c2: np.ndarray, power: float) -> np.ndarray:
+    """Gradient of ``Σ w |a|^p + Σ c μ²`` at ``z = [a, μ]``."""
+    a = z[:n]
+    return np.concatenate([power * w * np.sign(a) * np.abs(a) ** (power - 1.0), 2.0 * c2 * z[n:]])
+
+
+def _solve_direct(sp: ScaledProblem, backend: Backend, power: float, tol: float) -> Outcome | None:
+    """The whole criterion in one run of a backend that takes power terms (interior point).
+
+    The objective is scaled so that its gradient at activations 1 is at most 1 (the backend's
+    tolerances are relative to that size). The result must pass the same KKT test as a
+    converged Newton iteration (stationarity and complementarity relative to ``‖∇f‖∞`` below
+    ``tol``, equations and bounds to 1e-8), else None and the caller runs the Newton QPs.
+    """
+    p = sp.original
+    n, m = p.n, p.m
+    w, c2 = p.weights, sp.cost2
+    sigma = 1.0 / max(power * float(np.max(w)), 2.0 * float(np.max(c2, initial=0.0)), 1e-300)
+    qp = _base_qp(sp, sigma * np.concatenate([np.zeros(n), 2.0 * c2]), np.zeros(n + m))
+    c = sigma * np.concatenate([w, np.zeros(m)])
+    res = backend.solve_separable(qp, c, power)  # type: ignore[attr-defined]
+    if res.status != "optimal":
+        return None
+    z = np.clip(res.z, qp.l, qp.u)
+    gq = sigma * _gradient(z, n, w, c2, power)
+    kkt = kkt_residuals(qp, z, res.y, res.y_in, res.nu, grad=gq)
+    rel = 1.0 / max(float(np.max(np.abs(gq))), 1e-300)
+    kkt = KKTResiduals(kkt.stationarity * rel, kkt.primal, kkt.bounds, kkt.complementarity * rel)
+    if max(kkt.stationarity, kkt.complementarity) > tol or max(kkt.primal, kkt.bounds) > 1e-8:
+        return None
     return Outcome(z[:n], z[n:], "optimal", 1, res.iterations, kkt)
 
 
@@ -182,6 +227,10 @@ def solve_power(
         max_iter: maximal number of Newton steps (QP solves).
         floor: the curvature safeguard at ``a → 0``.
     """
+    if hasattr(backend, "solve_separable"):
+        direct = _solve_direct(sp, backend, power, tol)
+        if direct is not None:
+            return direct
     p = sp.original
     n, m = p.n, p.m
     w, c2 = p.weights, sp.cost2
@@ -205,10 +254,7 @@ def solve_power(
         return float(np.sum(w * np.abs(zz[:n]) ** power) + np.sum(c2 * zz[n:] ** 2))
 
     def grad_raw(zz: np.ndarray) -> np.ndarray:
-        a = zz[:n]
-        return np.concatenate(
-            [power * w * np.sign(a) * np.abs(a) ** (power - 1.0), 2.0 * c2 * zz[n:]]
-        )
+        return _gradient(zz, n, w, c2, power)
 
     def hess_raw(zz: np.ndarray, a_min: float = 0.0) -> np.ndarray:
         a_eff = np.maximum(np.abs(zz[:n]), max(floor, a_min))
@@ -233,7 +279,7 @@ def solve_power(
         H = sigma * hess_raw(z, a_min)
         qp.h = H
         qp.g = sigma * g_raw - H * z
-        res = polish(qp, backend.solve(qp))
+        res = _polished(qp, backend)
         iters += 1
         solver_iters += res.iterations
         if res.status != "optimal" and not _usable(qp, res):

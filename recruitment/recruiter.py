@@ -31,8 +31,9 @@ class Recruiter:
     Args:
         criterion: :class:`~recruitment.Polynomial`, :class:`~recruitment.MinMax`, ...
         n: number of activations; k: number of equations; m: number of free variables.
-        solver: backend name (see :mod:`recruitment.solvers`); None picks ``"proxsuite"`` for
-            QP-type criteria and ``"highs"`` for LP-type ones.
+        solver: backend name (see :mod:`recruitment.solvers`); None picks ``"interior"`` for
+            polynomial criteria with p != 1, ``"proxsuite"`` for MinMaxAux and ``"highs"`` for
+            LP-type ones.
         row_names: names of the k rows, used in InfeasibleError messages.
         raise_on_infeasible: raise :class:`~recruitment.InfeasibleError` on an infeasible frame
             (default) instead of returning ``status="infeasible"``.
@@ -77,7 +78,14 @@ class Recruiter:
             raise ValueError(f"sizes must be n >= 1, k >= 0, m >= 0; got n={n}, k={k}, m={m}")
         self.criterion = criterion
         self.n, self.k, self.m = int(n), int(k), int(m)
-        self.solver = resolve_name(solver, self._lp)  # raises SolverNotFoundError early
+        # polynomial criteria (p != 1) only ever pose QPs without inequality rows
+        self._box_qp = isinstance(criterion, Polynomial) and not self._lp
+        self.solver = resolve_name(solver, self._lp, self._box_qp)  # SolverNotFoundError early
+        if self.solver == "interior" and not self._box_qp:
+            raise ValueError(
+                f"solver='interior' solves the QPs of Polynomial(p) criteria with p != 1 only "
+                f"(no inequality rows); got {criterion!r}: use 'highs' (LP-type) or 'proxsuite'"
+            )
         self._options = dict(solver_options or {})
         self._backend: Backend | None = None
         self.row_names = self._check_names(row_names)
@@ -107,7 +115,7 @@ class Recruiter:
     @property
     def backend(self) -> Backend:
         if self._backend is None:
-            self._backend = make_backend(self.solver, self._lp, self._options)
+            self._backend = make_backend(self.solver, self._lp, self._options, self._box_qp)
         return self._backend
 
     def reset(self) -> None:

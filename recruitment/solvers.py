@@ -2,6 +2,10 @@
 
 Names accepted by ``solver=``:
 
+``"interior"``
+    our compiled interior point on the k × k normal equations with an exact active-set
+    polish (:mod:`recruitment.interior`); QPs without inequality rows only, i.e. the
+    polynomial criteria. Default for those.
 ``"proxsuite"``
     proxsuite dense ProxQP kept alive across calls (``init`` once, then ``update`` with only the
     matrices/vectors that changed; warm start ``WARM_START_WITH_PREVIOUS_RESULT``). Default for
@@ -48,7 +52,7 @@ __all__ = [
     "make_backend",
 ]
 
-NATIVE = ("proxsuite", "highs")
+NATIVE = ("interior", "proxsuite", "highs")
 QPSOLVERS_PREFIX = "qpsolvers:"
 
 
@@ -530,10 +534,14 @@ class QpsolversBackend:
 # ---------------------------------------------------------------------------------------------
 
 
-def resolve_name(name: str | None, lp: bool) -> str:
-    """The canonical solver name for ``solver=name`` (None: default for the problem class)."""
+def resolve_name(name: str | None, lp: bool, box_qp: bool = False) -> str:
+    """The canonical solver name for ``solver=name`` (None: default for the problem class).
+
+    ``box_qp``: the criterion's QPs have no inequality rows (polynomial criteria), so the
+    interior-point backend applies.
+    """
     if name is None:
-        return "highs" if lp else "proxsuite"
+        return "highs" if lp else ("interior" if box_qp else "proxsuite")
     if not isinstance(name, str):
         raise SolverNotFoundError(repr(name), available_solvers())
     key = name.strip().lower()
@@ -542,13 +550,18 @@ def resolve_name(name: str | None, lp: bool) -> str:
     raise SolverNotFoundError(name, available_solvers())
 
 
-def make_backend(name: str | None, lp: bool, options: Mapping[str, Any] | None = None) -> Backend:
+def make_backend(name: str | None, lp: bool, options: Mapping[str, Any] | None = None,
+                 box_qp: bool = False) -> Backend:
     """A new backend for ``solver=name`` (see the module docstring for the names).
 
     Raises:
         SolverNotFoundError: ``name`` is not one of :func:`available_solvers`.
     """
-    key = resolve_name(name, lp)
+    key = resolve_name(name, lp, box_qp)
+    if key == "interior":
+        from .interior import InteriorPointBackend
+
+        return InteriorPointBackend(options)
     if key == "proxsuite":
         return ProxsuiteBackend(options)
     if key == "highs":

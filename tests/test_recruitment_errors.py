@@ -117,4 +117,4 @@ def test_solution_is_immutable():
         sol.x[0] = 0.0
     with pytest.raises(AttributeError):
         sol.status = "x"  # type: ignore[misc]
-    assert isinstance(sol.kkt, rc.KKTResiduals) and sol.solver == "proxsuite" and sol.time_s > 0
+    assert isinstance(sol.kkt, rc.KKTResiduals) and sol.solver == "interior" and sol.time_s > 0

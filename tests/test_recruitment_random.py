@@ -162,7 +162,12 @@ def test_power_against_clarabel_and_exact_kkt(seed, p):
     assert sol.objective == pytest.approx(f, rel=1e-12)
     assert sol.equality_residual < 1e-7
     assert max(sol.kkt) < 1e-8
-    assert sol.iterations == 1 if p == 2.0 else sol.iterations > 1
+    # one QP (p = 2) or one interior-point run of the whole criterion (the direct path)
+    assert sol.iterations == 1 and sol.solver == "interior"
+    # the Newton / sequential-QP path with proxsuite: the same point
+    sqp = rc.solve(A, b, crit, weights=w, B=B, free_lower=flo, solver="proxsuite")
+    assert sqp.status == "optimal" and (p == 2.0 or sqp.iterations > 1)
+    np.testing.assert_allclose(sol.x, sqp.x, atol=1e-8)
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

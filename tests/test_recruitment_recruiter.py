@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import recruitment as rc
+from recruitment.interior import InteriorPointBackend
 from recruitment.solvers import HighsBackend, ProxsuiteBackend, QpsolversBackend
 
 K, N, M, T = 6, 30, 4, 12
@@ -53,12 +54,13 @@ def test_warm_recruiter_equals_fresh_solves(crit):
         assert warm.objective == pytest.approx(fresh.objective, rel=1e-7, abs=1e-12)
         backend = backend or rec.backend
         assert rec.backend is backend  # one solver object for all frames
-    expected = HighsBackend if rc.is_lp(crit) else ProxsuiteBackend
+    expected = (HighsBackend if rc.is_lp(crit) else
+                InteriorPointBackend if isinstance(crit, rc.Polynomial) else ProxsuiteBackend)
     assert isinstance(backend, expected)
 
 
 def test_proxsuite_is_initialized_once_and_warm_started():
-    rec = rc.Recruiter(rc.Polynomial(3.0), N, K, M)
+    rec = rc.Recruiter(rc.Polynomial(3.0), N, K, M, solver="proxsuite")
     qp_objects, newton_steps = set(), []
     for A, B, b in frames():
         sol = rec.solve(A, b, B=B, free_lower=FREE_LOWER)
