@@ -119,7 +119,8 @@ def _factor(K, k, nZ, L, X, M, pivM):
     positive-curvature column, e.g. a pole hinge, is covered by its driver's column in B), so
     it has a Cholesky factor L; then ``X = S_γ⁻¹B`` and the small ``M = BᵀX`` (LU). About
     four times cheaper than a pivoted LU of the whole matrix. ``γ`` scales BBᵀ to S; ``δ`` =
-    1e-14·max diag only guards all-zero rows (0 = 0 equations). False if S_γ is not
+    1e-30·max diag only guards all-zero rows (0 = 0 equations; larger values hid the
+    rows whose columns all sit at bounds and stalled the primal residual). False if S_γ is not
     numerically positive definite.
     """
     dmax = 0.0
@@ -130,7 +131,7 @@ def _factor(K, k, nZ, L, X, M, pivM):
         for q in range(nZ):
             bmax = max(bmax, abs(K[r, k + q]))
     gamma = max(dmax, 1.0) / max(bmax * bmax, 1e-300) if nZ else 0.0
-    delta = 1e-14 * max(dmax, 1.0)
+    delta = 1e-30 * max(dmax, 1.0)
     for r in range(k):
         for q in range(r + 1):
             v = K[r, q]
@@ -377,7 +378,6 @@ def interior_point(h, g, c, pw, ptr, rows, vals, e, l, u, tol, polish_mu, max_it
     hl = np.isfinite(l)
     hu = np.isfinite(u)
     zmask = (h <= 0.0) & (c <= 0.0) & ~hl & ~hu
-    nonlinear = np.any(c > 0.0)
     flat, prod, pcol = _pairs(ptr, rows, vals, ~zmask, k + int(np.sum(zmask)))
     ety = np.zeros(nz)
     ez = np.zeros(k)
@@ -415,6 +415,7 @@ def interior_point(h, g, c, pw, ptr, rows, vals, e, l, u, tol, polish_mu, max_it
     Xf = np.zeros((k, nZ))
     Mf = np.zeros((nZ, nZ))
     pivM = np.zeros(nZ, dtype=np.int64)
+    res_k = np.zeros(k + nZ)
     # --- starting point: least-norm correction of the box centres, then into the interior
     ctr = np.zeros(nz)
     for i in range(nz):
@@ -568,12 +569,10 @@ def interior_point(h, g, c, pw, ptr, rows, vals, e, l, u, tol, polish_mu, max_it
                         mu_aff += (su[i] - a * dz[i]) * (zu[i] + a * dzu[i])
                 mu_aff /= max(nb, 1)
                 sigma = (mu_aff / mu) ** 3 if mu > 0.0 else 0.0
-                target = sigma * mu
-                if nonlinear:
-                    # a power term's dual residual closes only as fast as Newton converges on
-                    # it; without this floor μ reached 1e-19 at a dual residual of 1e-4 (p = 5)
-                    # and the iterates stuck to the bounds
-                    target = max(target, 0.1 * min(mu, du))
+                # μ must not run far ahead of the residuals: at μ ~ 1e-19 with a residual
+                # left (ill-conditioned Newton models of p = 3: primal 3e-6; a power term's
+                # dual residual, p = 5: 1e-4) the iterates are stuck to their bounds
+                target = max(sigma * mu, 0.1 * min(mu, max(pr / scale_e, du / scale_g)))
                 for i in range(nz):
                     rl[i] = target - sl[i] * zl[i] - dz[i] * dzl[i] if hl[i] else 0.0
                     ru[i] = target - su[i] * zu[i] + dz[i] * dzu[i] if hu[i] else 0.0
@@ -595,11 +594,31 @@ def interior_point(h, g, c, pw, ptr, rows, vals, e, l, u, tol, polish_mu, max_it
             if not np.all(np.isfinite(sol)):
                 return SINGULAR, it, False
             dy[:] = sol[:k]
-            _rmatvec_into(ptr, rows, vals, dy, ety)
-            for i in range(nz):
-                dz[i] = phiinv[i] * (rz[i] + ety[i]) if not zmask[i] else 0.0
-            for jj in range(nZ):
-                dz[zidx[jj]] = sol[k + jj]
+            for refine in range(3):
+                _rmatvec_into(ptr, rows, vals, dy, ety)
+                for i in range(nz):
+                    dz[i] = phiinv[i] * (rz[i] + ety[i]) if not zmask[i] else 0.0
+                for jj in range(nZ):
+                    dz[zidx[jj]] = sol[k + jj]
+                if refine == 2:
+                    break
+                # Iterative refinement: with curvatures spread over 1e8 (Newton models of
+                # powers) the factored matrix is ill-conditioned and E·dz missed r_p by
+                # 1e-5, which stalled the primal residual; residual of both block rows
+                _matvec_into(ptr, rows, vals, dz, ez)
+                worst = 0.0
+                for r in range(k):
+                    res_k[r] = rp[r] - ez[r]
+                    worst = max(worst, abs(res_k[r]))
+                for jj in range(nZ):
+                    res_k[k + jj] = -rz[zidx[jj]] - ety[zidx[jj]]
+                    worst = max(worst, abs(res_k[k + jj]))
+                if worst <= 1e-13 * scale_e:
+                    break
+                corr = _solve_factored(K, k, nZ, Lf, Xf, Mf, pivM, res_k)
+                for r in range(k + nZ):
+                    sol[r] += corr[r]
+                dy[:] = sol[:k]
             for i in range(nz):
                 dzl[i] = (rl[i] - zl[i] * dz[i]) * isl[i] if hl[i] else 0.0
                 dzu[i] = (ru[i] + zu[i] * dz[i]) * isu[i] if hu[i] else 0.0
@@ -781,7 +800,7 @@ def polish(h, g, c, pw, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y
                     at_u[i] = False
                     released[i] = True
                     changed = True
-            elif (power and c[i] > 0.0 and not released[i] and np.isfinite(l[i])
+            elif (pw > 2.0 and c[i] > 0.0 and not released[i] and np.isfinite(l[i])
                   and out_z[i] - l[i] <= 1e-6 * max(1.0, abs(l[i]))):
                 # p > 2: an element whose optimum is its bound with a zero multiplier has
                 # no curvature there, Newton only halves its distance per step; take it to

@@ -162,8 +162,9 @@ def test_power_against_clarabel_and_exact_kkt(seed, p):
     assert sol.objective == pytest.approx(f, rel=1e-12)
     assert sol.equality_residual < 1e-7
     assert max(sol.kkt) < 1e-8
-    # one QP (p = 2) or one interior-point run of the whole criterion (the direct path)
-    assert sol.iterations == 1 and sol.solver == "interior"
+    # one QP (p = 2), else one interior-point run of the whole criterion (the direct path)
+    # or, where that run is refused, the Newton QPs
+    assert sol.solver == "interior" and (p != 2.0 or sol.iterations == 1)
     # the Newton / sequential-QP path with proxsuite: the same point
     sqp = rc.solve(A, b, crit, weights=w, B=B, free_lower=flo, solver="proxsuite")
     assert sqp.status == "optimal" and (p == 2.0 or sqp.iterations > 1)

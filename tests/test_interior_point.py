@@ -1,0 +1,192 @@
+"""The interior-point backend against independent solvers, KKT conditions and convexity bounds.
+
+References: HiGHS's active-set QP solver (exact vertex arithmetic), Clarabel through cvxpy,
+proxsuite + polish, and the Newton / sequential-QP path of the polynomial criteria. Where a
+reference is itself inexact (HiGHS stops early on some skier frames, proxsuite's polish fails
+on dependent contact columns) the comparison uses strong convexity instead: for a feasible
+reference point, ``Σ ½ h_i (a_i − a*_i)² ≤ f(ref) − f(a*)`` with ``a*`` the optimum, so a
+certified optimum (KKT residuals at round-off) bounds every reference's distance by its own
+objective excess.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import recruitment as rc
+from recruitment.interior import InteriorPointBackend
+from recruitment.kkt import kkt_residuals
+from recruitment.polish import polish
+from recruitment.polynomial import _base_qp, solve_power
+from recruitment.problem import scale_problem, validate_problem
+from recruitment.solvers import HighsBackend, ProxsuiteBackend
+from recruitment.standard import StandardQP
+
+
+def _contact_like(seed: int, n: int = 60, k: int = 12):
+    """Muscles (sparse columns) + a friction pyramid (4 dependent edges per point, no cost)
+    + one free driver: the structure of the skier's QPs."""
+    rng = np.random.default_rng(seed)
+    A = np.zeros((k, n))
+    for j in range(n):
+        rows = rng.choice(k - 1, size=rng.integers(1, 4), replace=False)
+        A[rows, j] = rng.normal(0.0, 1.0, rows.size)
+    # two contact points, each with a 3-D force mapped by a random 3-row Jacobian
+    edges = []
+    for _ in range(2):
+        J = np.vstack([rng.normal(0.0, 1.0, (k - 1, 3)), np.zeros((1, 3))])
+        for t in ([1, 0], [-1, 0], [0, 1], [0, -1]):
+            edges.append(J @ np.array([0.8 * t[0], 0.8 * t[1], 1.0]))
+    B = np.column_stack(edges + [np.eye(k)[:, -1]])  # the driver owns the last row
+    a0 = rng.uniform(0.0, 0.3, n)
+    b = A @ a0 + B[:, :8] @ rng.uniform(0.0, 2.0, 8) + B[:, 8] * rng.normal()
+    flo = np.concatenate([np.zeros(8), [-np.inf]])
+    return A, B, b, rng.uniform(0.5, 2.0, n), flo
+
+
+def _qp(A, B, b, w, flo):
+    sp = scale_problem(validate_problem(A, b, 0.0, 1.0, w, B=B, free_lower=flo))
+    p = sp.original
+    return _base_qp(sp, np.concatenate([2.0 * w, 2.0 * sp.cost2]), np.zeros(p.n + p.m)), p.n
+
+
+def _objective(qp: StandardQP, z: np.ndarray) -> float:
+    return float(0.5 * z @ (qp.h * z) + qp.g @ z)
+
+
+def _assert_not_beaten(qp: StandardQP, n: int, res, zr: np.ndarray, ref_kkt: float) -> bool:
+    """Another solver's point ``zr`` is no better than the certified optimum ``res`` and
+    within the strong-convexity distance its objective excess allows; equal to 1e-9 where
+    the other solver's KKT residual ``ref_kkt`` is below 1e-12. Returns whether that direct
+    comparison was made."""
+    zr = np.clip(zr, qp.l, qp.u)
+    f_ip = _objective(qp, res.z)
+    excess = _objective(qp, zr) - f_ip
+    infeas = float(np.max(np.abs(qp.E @ zr - qp.e)))
+    assert excess >= -1e-9 * max(1.0, abs(f_ip)) - 1e3 * infeas  # the optimum is not beaten
+    dist2 = float(np.sum(0.5 * qp.h[:n] * (zr[:n] - res.z[:n]) ** 2))
+    assert dist2 <= max(excess, 0.0) + 1e-12 + 1e3 * infeas, (dist2, excess)
+    if ref_kkt < 1e-12:
+        np.testing.assert_allclose(res.z[:n], zr[:n], atol=1e-9)
+        return True
+    return False
+
+
+def _kkt_of(qp: StandardQP, ref) -> float:
+    return max(kkt_residuals(qp, np.clip(ref.z, qp.l, qp.u), ref.y, ref.y_in, ref.nu))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_equals_highs_and_clarabel_on_contact_like_qps(seed):
+    cp = pytest.importorskip("cvxpy")
+    qp, n = _qp(*_contact_like(seed))
+    res = InteriorPointBackend().solve(qp)
+    assert res.status == "optimal"
+    kkt = kkt_residuals(qp, res.z, res.y, res.y_in, res.nu)
+    assert max(kkt) < 1e-12  # an exact KKT point: polished on its active set
+    ref = HighsBackend().solve(qp)
+    assert ref.status == "optimal"
+    _assert_not_beaten(qp, n, res, ref.z, _kkt_of(qp, ref))
+    z = cp.Variable(qp.nz)
+    lo = np.where(np.isfinite(qp.l), qp.l, -1e20)
+    cons = [qp.E @ z == qp.e, z >= lo, z <= np.where(np.isfinite(qp.u), qp.u, 1e20)]
+    cp.Problem(cp.Minimize(0.5 * cp.sum(cp.multiply(qp.h, cp.square(z)))), cons).solve(
+        solver="CLARABEL")
+    # Clarabel stops at ~1e-9 in the objective; on seed 1 (a bound multiplier of 4e-5) that
+    # is 1.3e-5 in one activation, which the convexity bound accounts for
+    _assert_not_beaten(qp, n, res, z.value, np.inf)
+
+
+def test_infeasible_frame_is_reported_fast_and_diagnosed():
+    A, B, b, w, flo = _contact_like(0)
+    b = b + 1e3 * np.eye(A.shape[0])[0]  # far beyond what activations <= 1 can carry
+    qp, _ = _qp(A, B, b, w, flo)
+    res = InteriorPointBackend().solve(qp)
+    assert res.status in ("infeasible", "max_iter") and res.iterations <= 60
+    with pytest.raises(rc.InfeasibleError, match="row"):
+        rc.solve(A, b, rc.Quadratic(), weights=w, B=B, free_lower=flo)
+
+
+def test_rejects_inequality_rows_and_unknown_options():
+    qp, _ = _qp(*_contact_like(1))
+    with_rows = StandardQP(qp.h, qp.g, qp.E, qp.e, np.ones((1, qp.nz)), np.zeros(1),
+                           np.ones(1), qp.l, qp.u)
+    with pytest.raises(ValueError, match="n_in = 0"):
+        InteriorPointBackend().solve(with_rows)
+    with pytest.raises(ValueError, match="valid: \\['max_iter', 'polish_mu', 'tol'\\]"):
+        InteriorPointBackend({"eps_abs": 1e-9})
+    with pytest.raises(ValueError, match="Polynomial"):
+        rc.Recruiter(rc.MinMax(aux=1e-2), 5, 2, solver="interior")
+
+
+class _QPOnly:
+    """The interior point as a plain QP backend: solve_power then takes the Newton QPs."""
+
+    name = "interior-qp-only"
+    polishes = True
+
+    def __init__(self) -> None:
+        self._be = InteriorPointBackend()
+
+    def solve(self, qp):
+        return self._be.solve(qp)
+
+    def reset(self) -> None:
+        pass
+
+
+@pytest.fixture(scope="module")
+def skier_qps(skier):
+    """Recruitment problems of the heel-lift cycle (Hill muscles, study strength) that the
+    muscles can carry without reserves (the others are infeasible by design)."""
+    from skier_pin import motion
+    from skier_pin.simulate import STUDY_STRENGTH, FrameSolver, study_reserves
+
+    trial = motion.load_shipped("heel_lift", "medium", skier)
+    fs = FrameSolver(skier, "hill", rc.Polynomial(2), strength=STUDY_STRENGTH,
+                     reserves=study_reserves(skier), reactions=False)
+    out = []
+    for k in range(26, 50, 3):  # 50-59 and 0-25 need reserves
+        p = fs.frame_problem(trial, k)
+        out.append(dict(A=p.A, b=p.b, B=p.eq.B, free_lower=p.eq.free_lower,
+                        free_upper=p.eq.free_upper))
+    return out
+
+
+def test_skier_qps_certified_and_no_reference_is_better(skier, skier_qps):
+    w = rc.decomposition_weights(skier.parameters.F_max, skier.muscle_groups, 2.0)
+    tight = 0
+    for pr in skier_qps:
+        sp = scale_problem(validate_problem(pr["A"], pr["b"], 0.0, 1.0, w, B=pr["B"],
+                                            free_lower=pr["free_lower"],
+                                            free_upper=pr["free_upper"]))
+        n = sp.original.n
+        qp = _base_qp(sp, np.concatenate([2.0 * w, 2.0 * sp.cost2]), np.zeros(n + sp.original.m))
+        res = InteriorPointBackend().solve(qp)
+        assert res.status == "optimal"
+        assert max(kkt_residuals(qp, res.z, res.y, res.y_in, res.nu)) < 1e-11
+        for ref in (HighsBackend().solve(qp), polish(qp, ProxsuiteBackend().solve(qp))):
+            if ref.status == "optimal":
+                tight += _assert_not_beaten(qp, n, res, ref.z, _kkt_of(qp, ref))
+    assert tight >= 2  # the direct 1e-9 comparison did happen
+
+
+def test_direct_power_equals_newton_qps_on_the_skier(skier, skier_qps):
+    """p = 3: one interior-point run of the whole criterion = the Newton / SQP iteration."""
+    w = rc.decomposition_weights(skier.parameters.F_max, skier.muscle_groups, 3.0)
+    for pr in skier_qps[::2]:
+        sp = scale_problem(validate_problem(pr["A"], pr["b"], 0.0, 1.0, w, B=pr["B"],
+                                            free_lower=pr["free_lower"],
+                                            free_upper=pr["free_upper"]))
+        direct = solve_power(sp, InteriorPointBackend(), 3.0)
+        newton = solve_power(sp, _QPOnly(), 3.0)
+        assert direct.status == newton.status == "optimal"
+        assert direct.iterations == 1 and newton.iterations > 1
+        assert max(direct.kkt) < 1e-10 and max(newton.kkt) < 1e-10
+        # Elements at 0 with a zero multiplier have no curvature there (3 w a² ≈ 3e-16 at
+        # a = 1e-8): KKT at 1e-10 leaves them ~1e-8 apart (measured 3.4e-8; the direct path
+        # puts them exactly at 0). The objective decides, and is the same to 1e-12.
+        np.testing.assert_allclose(direct.a, newton.a, atol=1e-7)
+        f = [float(np.sum(w * o.a ** 3)) for o in (direct, newton)]
+        assert f[0] == pytest.approx(f[1], rel=1e-12) and f[0] <= f[1] * (1 + 1e-13)
