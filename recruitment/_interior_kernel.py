@@ -738,7 +738,7 @@ def polish(h, g, c, pw, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y
     beyond a bound are put on it, active bounds whose multiplier has the wrong sign are freed,
     and the KKT system is solved again (:func:`_kkt_on`). With a power term (``c ≠ 0``) each
     pass is Newton's method on the active set (the objective's second-order model at the
-    current point, up to 8 steps, quadratically convergent from the interior-point iterate).
+    current point, up to 12 steps, quadratically convergent from the interior-point iterate).
     Accepted when nothing changes: the point is within 1e-12 of its bounds (relative to their
     size), meets the equations to 1e-10 relative (the polish of :mod:`recruitment.polish` uses
     the same), and the bound multipliers of the true gradient have the right sign to 1e-9
@@ -761,20 +761,45 @@ def polish(h, g, c, pw, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y
     yc = y.copy()
     released = np.zeros(nz, dtype=np.bool_)
     for _ in range(5):
-        for _newton in range(8 if power else 1):
+        for _newton in range(12 if power else 1):
             if power:
                 _grad_hess(h, g, c, pw, zc, grad, hess)
+                # model curvature floored at 1e-8 of the largest (as the Newton QPs of
+                # solve_power): an element at 0 has none for p > 2 and would jump anywhere
+                hmax = 0.0
                 for i in range(nz):
-                    heff[i] = hess[i] if hess[i] < 1e300 else 0.0
-                    geff[i] = grad[i] - heff[i] * zc[i]
+                    if hess[i] < 1e300:
+                        hmax = max(hmax, hess[i])
+                for i in range(nz):
+                    hi = hess[i] if hess[i] < 1e300 else 0.0
+                    if c[i] > 0.0:
+                        hi = max(hi, 1e-8 * hmax)
+                    heff[i] = hi
+                    geff[i] = grad[i] - hi * zc[i]
             if not _kkt_on(heff, geff, ptr, rows, vals, e, l, u, zc, yc, at_l, at_u, out_z,
                            out_y, out_grad):
                 return False
+            # convergence of the variables with curvature only: the zero-cost contact edges
+            # may drift in the null space of their (dependent) columns from step to step
             step = 0.0
             size = 1.0
             for i in range(nz):
-                step = max(step, abs(out_z[i] - zc[i]))
-                size = max(size, abs(out_z[i]))
+                if heff[i] > 0.0:
+                    step = max(step, abs(out_z[i] - zc[i]))
+                    size = max(size, abs(out_z[i]))
+            if pw > 2.0 and _newton > 0:
+                # p > 2: an element whose optimum is its bound with a zero multiplier has no
+                # curvature there and Newton only halves its distance per step (ratio
+                # (p - 2)/(p - 1)); one seen closing in like that, or already within 1e-6,
+                # is taken to the bound now (and freed below if its multiplier disagrees)
+                ratio = (pw - 2.0) / (pw - 1.0)
+                for i in range(nz):
+                    if (c[i] > 0.0 and not (at_l[i] or at_u[i] or released[i])
+                            and np.isfinite(l[i])):
+                        d_new, d_old = out_z[i] - l[i], zc[i] - l[i]
+                        if d_new <= 1e-6 * max(1.0, abs(l[i])) or (
+                                0.0 < d_new < d_old and abs(d_new - ratio * d_old) <= 0.1 * d_old):
+                            at_l[i] = True
             zc[:] = out_z
             yc[:] = out_y
             if step <= 1e-14 * size:
@@ -800,13 +825,6 @@ def polish(h, g, c, pw, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y
                     at_u[i] = False
                     released[i] = True
                     changed = True
-            elif (pw > 2.0 and c[i] > 0.0 and not released[i] and np.isfinite(l[i])
-                  and out_z[i] - l[i] <= 1e-6 * max(1.0, abs(l[i]))):
-                # p > 2: an element whose optimum is its bound with a zero multiplier has
-                # no curvature there, Newton only halves its distance per step; take it to
-                # the bound (freed again above if its multiplier disagrees)
-                at_l[i] = True
-                changed = True
             elif out_z[i] < l[i] - tl:
                 at_l[i] = True
                 changed = True

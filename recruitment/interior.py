@@ -49,7 +49,14 @@ class InteriorPointBackend:
     Options (``solver_options``): ``polish_mu`` (1e-8: mean complementarity, relative, from
     which every iterate's active set is tried by the polish), ``tol`` (1e-12: relative primal,
     dual and complementarity tolerance at which an unpolished run stops), ``max_iter`` (60).
-    Stateless between calls (an interior point gains little from a warm start).
+
+    Warm start (``warm_active_set``, True by default; a Recruiter sets it from its own
+    ``warm_start``): an interior point gains little from a starting point, but the active set
+    of the previous call (frame) is a good guess for this one. Before any interior-point
+    iteration that guess and the previous solution go to the polish; if it finds the exact
+    KKT point of *this* problem (its acceptance test is the full KKT conditions, so a wrong
+    guess cannot pass), the call costs one active-set solve (``iterations = 0``, counted in
+    ``warm_hits``); otherwise the interior point runs as usual.
     """
 
     name = "interior"
@@ -67,6 +74,10 @@ class InteriorPointBackend:
         self.max_iter = int(opts["max_iter"])
         self.polish_mu = float(opts["polish_mu"])
         self._trace = np.zeros((0, 4))
+        self.warm_active_set = True
+        # (at_l, at_u, z, y) of the last solution, full length, or None
+        self._guess: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None
+        self.warm_hits = 0  # statistics: calls solved by the previous active set alone
 
     def trace(self, qp: StandardQP) -> np.ndarray:
         """Per-iteration primal/dual residual, μ and step of solving ``qp`` (diagnostics)."""
@@ -78,7 +89,7 @@ class InteriorPointBackend:
             self._trace = np.zeros((0, 4))
 
     def reset(self) -> None:
-        pass
+        self._guess = None
 
     def solve(self, qp: StandardQP) -> BackendResult:
         return self.solve_separable(qp, np.zeros(qp.nz), 2.0)
@@ -95,7 +106,7 @@ class InteriorPointBackend:
                 "the interior-point backend solves QPs without inequality rows (n_in = 0); "
                 "use solver='proxsuite' for this criterion"
             )
-        from ._interior_kernel import csc, interior_point
+        from ._interior_kernel import csc, interior_point, polish
 
         fixed = qp.l == qp.u
         act = np.flatnonzero(~fixed)
@@ -107,9 +118,21 @@ class InteriorPointBackend:
         z, zl, zu, y = np.empty(na), np.empty(na), np.empty(na), np.empty(qp.n_eq)
         zp, yp, grad = np.empty(na), np.empty(qp.n_eq), np.empty(na)
         at_l, at_u = np.zeros(na, dtype=bool), np.zeros(na, dtype=bool)
-        code, iters, polished = interior_point(
-            h, g, cc, float(power), ptr, rows, vals, e, lo, up, self.tol, self.polish_mu,
-            self.max_iter, z, y, zl, zu, self._trace, zp, yp, grad, at_l, at_u)
+        guess = self._guess if self.warm_active_set else None
+        polished = False
+        if guess is not None and guess[2].size == qp.nz and guess[3].size == qp.n_eq:
+            at_l[:] = guess[0][act] & np.isfinite(lo)
+            at_u[:] = guess[1][act] & np.isfinite(up) & ~at_l
+            z0 = np.clip(guess[2][act], lo, up)
+            polished = polish(h, g, cc, float(power), ptr, rows, vals, e, lo, up, z0,
+                              guess[3].copy(), at_l, at_u, zp, yp, grad)
+        if polished:
+            code, iters = 0, 0
+            self.warm_hits += 1
+        else:
+            code, iters, polished = interior_point(
+                h, g, cc, float(power), ptr, rows, vals, e, lo, up, self.tol, self.polish_mu,
+                self.max_iter, z, y, zl, zu, self._trace, zp, yp, grad, at_l, at_u)
         status = _STATUS[int(code)]
         zfull = qp.l.copy()
         nu = np.zeros(qp.nz)
@@ -124,4 +147,10 @@ class InteriorPointBackend:
         zf = zfull[f]
         gf = qp.h[f] * zf + qp.g[f] + c[f] * power * np.sign(zf) * np.abs(zf) ** (power - 1.0)
         nu[f] = -(gf - qp.E[:, f].T @ yp)
+        if polished:
+            gl_, gu_ = np.zeros(qp.nz, dtype=bool), np.zeros(qp.nz, dtype=bool)
+            gl_[act], gu_[act] = at_l, at_u
+            self._guess = (gl_, gu_, zfull.copy(), yp.copy())
+        else:
+            self._guess = None
         return BackendResult(zfull, -yp, np.zeros(0), nu, status, int(iters))

@@ -116,6 +116,8 @@ class Recruiter:
     def backend(self) -> Backend:
         if self._backend is None:
             self._backend = make_backend(self.solver, self._lp, self._options, self._box_qp)
+            if hasattr(self._backend, "warm_active_set"):  # the interior point's warm start
+                self._backend.warm_active_set = self.warm_start  # type: ignore[attr-defined]
         return self._backend
 
     def reset(self) -> None:

@@ -190,3 +190,17 @@ def test_direct_power_equals_newton_qps_on_the_skier(skier, skier_qps):
         np.testing.assert_allclose(direct.a, newton.a, atol=1e-7)
         f = [float(np.sum(w * o.a ** 3)) for o in (direct, newton)]
         assert f[0] == pytest.approx(f[1], rel=1e-12) and f[0] <= f[1] * (1 + 1e-13)
+
+
+@pytest.mark.parametrize("p", [2.0, 3.0])
+def test_warm_active_set_gives_the_cold_solution(skier, skier_qps, p):
+    """Frames solved from the previous frame's active set equal cold interior-point solves."""
+    w = rc.decomposition_weights(skier.parameters.F_max, skier.muscle_groups, p)
+    n, k, m = skier.n_muscles, skier.nv, skier_qps[0]["B"].shape[1]
+    warm = rc.Recruiter(rc.Polynomial(p), n, k, m)
+    cold = rc.Recruiter(rc.Polynomial(p), n, k, m, warm_start=False)
+    for pr in skier_qps:
+        a, b = warm.solve(weights=w, **pr), cold.solve(weights=w, **pr)
+        assert a.status == b.status == "optimal"
+        np.testing.assert_allclose(a.x, b.x, atol=1e-9 if p == 2.0 else 1e-7)
+    assert warm.backend.warm_hits >= 1 and cold.backend.warm_hits == 0
