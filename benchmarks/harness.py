@@ -14,7 +14,9 @@ repeats):
                         compiled kernel); ``hill_numpy_linearization`` the same with the
                         numpy reference path, ``constant_linearization`` for comparison
 ``solve_p2`` ...        the recruitment solve alone on a warm, persistent Recruiter:
-                        polynomial p = 2, p = 3, strict min/max, min/max + aux
+                        polynomial p = 2, p = 3 (interior point), strict min/max, min/max
+                        + aux; ``*_reference`` the straightforward paths (proxsuite QPs,
+                        one LP per min/max level), one repeat
 ``frame_*``             a whole frame end to end (``FrameSolver.solve_frame``)
 
 References (ratios in ``ratios``): MuJoCo's ``mj_fwdPosition`` on MyoBody + MyoArm
@@ -161,7 +163,11 @@ def bench_stages(model, trial, repeats: int) -> dict[str, dict[str, float]]:
         mm = get_muscle_model(name, fs.params, **opts)
         out[f"{label}_linearization"] = _stats(_time_frames(
             lambda k, mm=mm: mm.linearize(states[k].length, states[k].speed), frames, repeats))
+    # solve_p2 / solve_p3: our interior point (default); the *_proxsuite_reference stages are
+    # the straightforward path it replaced (persistent proxsuite QP, Newton QPs for p = 3)
     crits = {"solve_p2": (rc.Polynomial(2), {}), "solve_p3": (rc.Polynomial(3), {}),
+             "solve_p2_proxsuite_reference": (rc.Polynomial(2), {"solver": "proxsuite"}),
+             "solve_p3_proxsuite_reference": (rc.Polynomial(3), {"solver": "proxsuite"}),
              "solve_minmax": (rc.MinMax(), {}),
              "solve_minmax_lp_reference": (rc.MinMax(), {"minmax_method": "lp"}),
              "solve_minmax_aux": (rc.MinMax(aux=1e-2), {})}
@@ -169,7 +175,7 @@ def bench_stages(model, trial, repeats: int) -> dict[str, dict[str, float]]:
     problems = [_problem(fs, trial, k) for k in frames]
     # Frames the muscles carry without reserves, decided once by the first min/max LP
     # (cheap); the others are solved by the frame loop's reserve fallback (timed in frame_*
-    # and the cycles). An interior-point QP spends its whole iteration budget on each of them.
+    # and the cycles). proxsuite spends its whole iteration budget on each of them.
     probe = rc.Recruiter(rc.MinMax(), n=model.n_muscles, k=model.nv,
                          m=problems[0]["B"].shape[1], raise_on_infeasible=False)
     w_inf = rc.decomposition_weights(model.parameters.F_max, model.muscle_groups, float("inf"))
@@ -362,6 +368,9 @@ def run(quick: bool = False, json_path: str | None = None, out_dir: str | None =
     if med.get("solve_p2_naive_qpsolvers"):
         ratios["naive_qpsolvers_vs_persistent_p2"] = med["solve_p2_naive_qpsolvers"] / med[
             "solve_p2"]
+    for p in ("p2", "p3"):
+        ratios[f"proxsuite_vs_interior_{p}"] = med[f"solve_{p}_proxsuite_reference"] / med[
+            f"solve_{p}"]
     ratios["geometry_numpy_vs_kernel"] = med["geometry_numpy_reference"] / med["geometry"]
     ratios["minmax_lp_levels_vs_continuation"] = med["solve_minmax_lp_reference"] / med[
         "solve_minmax"]

@@ -2,7 +2,8 @@ r"""Compiled Mehrotra predictor-corrector interior point, and its active-set pol
 
 Solves (see :mod:`recruitment.interior` for the why)::
 
-    minimize ½ Σ h_i z_i² + gᵀz   s.t.  E z = e,  l ≤ z ≤ u        (h ≥ 0 diagonal)
+    minimize Σ ½ h_i z_i² + g_i z_i + c_i |z_i|^p   s.t.  E z = e,  l ≤ z ≤ u
+                                                   (h, c ≥ 0; c = 0 is the QP)
 
 with no fixed variables (``l < u``; the caller removes them). Multipliers: ``y`` of ``E z = e``
 in the convention ``h∘z + g − Eᵀy − zl + zu = 0``, ``zl, zu ≥ 0`` of the finite lower / upper
@@ -16,12 +17,16 @@ have no Φ⁻¹; they stay in the system as an augmented block::
     [ E_P Φ_P⁻¹ E_Pᵀ   E_Z ] [Δy  ]   [ r_p − E_P Φ_P⁻¹ ρ_P ]
     [ E_Zᵀ              0  ] [Δz_Z] = [ −ρ_Z                ]
 
-(symmetric indefinite, solved by LU: ``E_P Φ_P⁻¹ E_Pᵀ`` alone is singular in rows that only
-a driver enters). Two solves per iteration with the same matrix: predictor and corrector
-(Mehrotra 1992). ``E`` is used column-sparse: a muscle element crosses a few joints, so its
+(symmetric indefinite; ``E_P Φ_P⁻¹ E_Pᵀ`` alone is singular in rows that only a driver
+enters, so it is factored in augmented form, :func:`_factor`, and each solve is refined
+iteratively). Two solves per iteration with the same factors: predictor and corrector
+(Mehrotra 1992); μ is kept from running ahead of the residuals. ``E`` is used column-sparse: a muscle element crosses a few joints, so its
 column has a handful of nonzeros and ``E Φ⁻¹ Eᵀ`` is a sum of small outer products (≈ 20 000
 flops on the skier instead of 700 000 dense). Starting point: the least-norm solution of
-``E z = e`` from the box centres, pushed into the interior.
+``E z = e`` from the box centres, pushed into the interior. A power term (``c ≠ 0``) enters
+through the gradient and curvature at the iterate (primal-dual Newton on a separable convex
+objective). Once μ is small, each iterate's active set goes to :func:`polish`, which returns
+the exact KKT point of the whole problem or fails; its success ends the run.
 """
 
 from __future__ import annotations
@@ -219,24 +224,15 @@ def _solve_factored(K, k, nZ, L, X, M, pivM, rhs):
 
 @njit(cache=True, error_model="numpy")
 def _matvec(ptr, rows, vals, x, k):
-    out = np.zeros(k)
-    for j in range(ptr.size - 1):
-        xj = x[j]
-        if xj != 0.0:
-            for p in range(ptr[j], ptr[j + 1]):
-                out[rows[p]] += vals[p] * xj
+    out = np.empty(k)
+    _matvec_into(ptr, rows, vals, x, out)
     return out
 
 
 @njit(cache=True, error_model="numpy")
 def _rmatvec(ptr, rows, vals, y):
-    nz = ptr.size - 1
-    out = np.zeros(nz)
-    for j in range(nz):
-        s = 0.0
-        for p in range(ptr[j], ptr[j + 1]):
-            s += vals[p] * y[rows[p]]
-        out[j] = s
+    out = np.empty(ptr.size - 1)
+    _rmatvec_into(ptr, rows, vals, y, out)
     return out
 
 
