@@ -20,13 +20,14 @@ have no Φ⁻¹; they stay in the system as an augmented block::
 (symmetric indefinite; ``E_P Φ_P⁻¹ E_Pᵀ`` alone is singular in rows that only a driver
 enters, so it is factored in augmented form, :func:`_factor`, and each solve is refined
 iteratively). Two solves per iteration with the same factors: predictor and corrector
-(Mehrotra 1992); μ is kept from running ahead of the residuals. ``E`` is used column-sparse: a muscle element crosses a few joints, so its
-column has a handful of nonzeros and ``E Φ⁻¹ Eᵀ`` is a sum of small outer products (≈ 20 000
-flops on the skier instead of 700 000 dense). Starting point: the least-norm solution of
-``E z = e`` from the box centres, pushed into the interior. A power term (``c ≠ 0``) enters
-through the gradient and curvature at the iterate (primal-dual Newton on a separable convex
-objective). Once μ is small, each iterate's active set goes to :func:`polish`, which returns
-the exact KKT point of the whole problem or fails; its success ends the run.
+(Mehrotra 1992); μ is kept from running ahead of the residuals. ``E`` is used
+column-sparse: a muscle element crosses a few joints, so its column has a handful of
+nonzeros and ``E Φ⁻¹ Eᵀ`` is a sum of small outer products (≈ 20 000 flops on the skier
+instead of 700 000 dense). Starting point: the least-norm solution of ``E z = e`` from the
+box centres, pushed into the interior. A power term (``c ≠ 0``) enters through the gradient
+and curvature at the iterate (primal-dual Newton on a separable convex objective). Once μ is
+small, each iterate's active set goes to :func:`polish`, which returns the exact KKT point of
+the whole problem or fails; its success ends the run.
 """
 
 from __future__ import annotations
