@@ -2,7 +2,9 @@ r"""Strict min/max as one continuation in β: all levels from one basis, compile
 
 The level LPs of :func:`recruitment.minmax.solve_minmax_strict` differ only in which elements
 are fixed, so instead of solving them one by one we follow the optimum while lowering β.
-Variables ``x = [a, μ]`` (``nx = n + m``) satisfy ``M x = b`` (``M = [A B]``, k rows), constant
+Variables ``x = [a, μ]`` (``nx = n + m``) satisfy ``M x = b`` (``M = [A B]``, k rows; any
+further columns and rows after the elements' are treated alike, which is how the caller passes
+costly free variables split into ``μ⁺, μ⁻ ≥ 0`` with their cost pinned by one row), constant
 bounds ``lo ≤ x ≤ up`` and, for the elements still in the max, the *moving* bound
 ``a_i ≤ β / w_i``. A basis is k columns of M; each nonbasic column sits at its lower bound, its
 constant upper bound, its moving bound (it then moves with β at rate ``-1/w_i`` per unit

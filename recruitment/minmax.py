@@ -39,9 +39,11 @@ the LP is solved again, and the reported activations are the final LP's (consist
 The message says so, and the KKT certificate then contains ``|multiplier| × band`` terms, so the
 Recruiter does not downgrade such a result to "inaccurate" on its KKT residuals.
 
-Free-variable cost ``Σ c_j |λ_j|`` (LP-type): the first level minimizes ``β + Σ c_j |λ_j|``; that
-cost is then held at its optimal value (one pinned row) in the later levels, and the last LP picks
-the cheapest λ for the final activations.
+Free-variable cost ``Σ c_j |λ_j|`` (LP-type, e.g. penalized reserve actuators): the first level
+minimizes ``β + Σ c_j |λ_j|``; that cost is then held at its optimal value (one pinned row) in the
+later levels, and the last LP picks the cheapest λ for the final activations. The continuation
+handles the same problem exactly with the costly λ split into positive and negative parts and the
+cost pinned by one more equation (:func:`_continuation`).
 
 Implementation: one LP model for all levels, ``z = [a, μ, β, s]`` (``s`` the ``|μ_j|`` epigraph
 of costly free variables); levels only change bounds, so a persistent HiGHS model re-solves them
@@ -95,6 +97,8 @@ class MinMaxState:
     lp_bases: list[tuple[np.ndarray, Any]] = field(default_factory=list)
     reused_bases: int = 0  # statistics: LPs started from the previous frame's basis
     continuation_fallbacks: int = 0  # statistics: frames the continuation handed back to LPs
+    #: statistics: why it handed them back (kernel return code or the check that refused)
+    fallback_reasons: dict[str, int] = field(default_factory=dict)
 
 
 def _fail(n: int, m: int, z: np.ndarray, status: str, it: int, sit: int, msg: str) -> Outcome:
@@ -149,7 +153,7 @@ def solve_minmax_strict(
             by one compiled continuation in β from that vertex
             (:mod:`recruitment._homotopy`), falling back to the LP levels if it fails;
             ``"lp"``: one LP per level (the reference the continuation is tested against).
-            Problems with costly free variables always use ``"lp"``.
+            Costly free variables are supported by both.
 
     Returns:
         Outcome with ``levels`` the distinct β* (strictly decreasing), ``iterations`` the number
@@ -251,8 +255,9 @@ def solve_minmax_strict(
             bases.append((before, basis))
             if not betas:
                 state.level1_basis = basis
-        if not betas and method == "continuation" and mc == 0:
-            out = _continuation(sp, qp, backend, res, determined, undetermined, solver_iters)
+        if not betas and method == "continuation":
+            out = _continuation(sp, qp, backend, res, determined, undetermined, solver_iters,
+                                tol, state)
             if out is not None:
                 state.lp_count.append(lps)
                 state.lp_bases = bases
@@ -348,15 +353,29 @@ def _continuation(
     determined: np.ndarray,
     undetermined: np.ndarray,
     solver_iters: int,
+    tol: float,
+    state: MinMaxState,
 ) -> Outcome | None:
     """All levels after the first LP's vertex by :func:`minmax_continuation`; None if it fails.
 
     The continuation decides the levels and who is fixed where; the activations are then
     set exactly (``β_e / w_i``, lower bounds at the last level) and the continuation's free
-    variables are corrected to them by least squares (:func:`_refine_free`); if that does not
+    variables are corrected to them by least squares (:func:`_refine`); if that does not
     meet the equations to round-off, a final LP gives the free variables, as on the LP path.
     The level certificates are checked at the final point (:func:`certificate_residuals`).
-    ``qp`` is restored if anything fails, so the caller can go on with the LP levels.
+    ``qp`` is restored if anything fails, so the caller can go on with the LP levels; the
+    reason is counted in ``state.fallback_reasons``.
+
+    Costly free variables (``c_j > 0``, the cost ``Σ c_j |μ_j|`` of the first level) enter
+    the continuation split, ``μ_j = μ⁺_j − μ⁻_j`` with ``μ⁺, μ⁻ ≥ 0`` inside the original
+    bounds (``μ⁺ ∈ [max(l, 0), max(u, 0)]``, ``μ⁻ ∈ [max(−u, 0), max(−l, 0)]``), and one more
+    equation ``Σ c_j (μ⁺_j + μ⁻_j) = C*`` pins the cost at the first level's optimum ``C*``
+    (scaled by ``1 / max c``). Every point with all weighted activations ``≤ β₁*`` costs at
+    least ``C*`` (it is feasible for the first level, whose optimum is ``β₁* + C*``), so
+    below ``β₁*`` this equation and the LP path's row ``Σ c_j s_j ≤ C*`` cut out the same
+    set of ``(a, μ)`` (there ``μ⁺ μ⁻ = 0``): the levels are the LP path's. Start:
+    ``μ⁺ = max(μ, 0)``, ``μ⁻ = max(−μ, 0)`` of the first LP's point, on which the equation
+    holds exactly.
     """
     from ._homotopy import OK, certificate_residuals, minmax_continuation
 
@@ -364,34 +383,64 @@ def _continuation(
     n, m, k = p.n, p.m, p.k
     nx = n + m
     ia, ib = np.arange(n), n + m
-    M = np.ascontiguousarray(sp.E) if k else np.zeros((0, nx))
-    b = np.ascontiguousarray(sp.b, dtype=float)
-    w = np.ascontiguousarray(p.weights, dtype=float)
+    costly = np.flatnonzero(sp.cost1 > 0.0)
+    mc = costly.size
+    x = np.clip(res.z[:nx], qp.l[:nx], qp.u[:nx])
     lo0 = np.array(qp.l[:nx], dtype=float)
     up0 = np.array(qp.u[:nx], dtype=float)
+    E = sp.E if k else np.zeros((0, nx))
+    if mc:
+        # extended variables [a, μ (μ⁺ at the costly entries), μ⁻] and the pinned cost row
+        cj = n + costly
+        cs = sp.cost1[costly] / np.max(sp.cost1[costly])
+        M = np.zeros((k + 1, nx + mc))
+        M[:k, :nx] = E
+        M[:k, nx:] = -E[:, cj]
+        M[k, cj] = cs
+        M[k, nx:] = cs
+        fl, fu = lo0[cj], up0[cj]
+        lo0 = np.concatenate([lo0, np.maximum(-fu, 0.0)])
+        up0 = np.concatenate([up0, np.maximum(-fl, 0.0)])
+        lo0[cj], up0[cj] = np.maximum(fl, 0.0), np.maximum(fu, 0.0)
+        mu_c = x[cj]
+        x = np.concatenate([x, np.maximum(-mu_c, 0.0)])
+        x[cj] = np.maximum(mu_c, 0.0)
+        b = np.concatenate([sp.b, [float(cs @ (x[cj] + x[nx:]))]])
+    else:
+        M = np.ascontiguousarray(E)
+        b = np.ascontiguousarray(sp.b, dtype=float)
+    M = np.ascontiguousarray(M, dtype=float)
+    kx = M.shape[0]
+    w = np.ascontiguousarray(p.weights, dtype=float)
     lo, up = lo0.copy(), up0.copy()  # the kernel fixes bounds in these
-    x = np.clip(res.z[:nx], lo, up)
     levels = np.zeros(n + 1)
     fixed_at = np.full(n, -1, dtype=np.int64)
-    cert_rho = np.zeros((n + 1, k))
+    cert_rho = np.zeros((n + 1, kx))
     cert_c = np.zeros(n + 1)
     kkt = np.zeros(4)
+
+    def refuse(reason: str) -> None:
+        state.fallback_reasons[reason] = state.fallback_reasons.get(reason, 0) + 1
+
     status, n_cert, pivots = minmax_continuation(
-        M, b, lo, up, w, ~determined, x, float(res.z[ib]), 1e-8, 20 * (nx + k),
+        M, b, lo, up, w, ~determined, x, float(res.z[ib]), 1e-8, 20 * (x.size + kx),
         levels, fixed_at, cert_rho, cert_c, kkt)
-    if status != OK or kkt[1] > 1e-7 or kkt[2] > 1e-7:
-        return None
+    if status != OK:
+        return refuse(f"status {int(status)}")
+    if kkt[1] > 1e-7 or kkt[2] > 1e-7:
+        return refuse("continuation point infeasible")
     # exact activations: the level value, or the lower bound at the last (floor) level
     a = lo0[:n].copy()
     by_level = fixed_at >= 0
     lvl = fixed_at[by_level]
     a[by_level] = np.where(cert_c[lvl] != 0.0, levels[lvl] / w[by_level], lo0[:n][by_level])
     a = np.clip(a, p.lower, p.upper)
-    mu = x[n:].copy()
+    y = x[n:].copy()
     iters = solver_iters + int(pivots)
-    mu = _refine_free(sp, a, mu) if m else mu
-    certificate_residuals(M, b, np.concatenate([a, mu]), lo0, up0, w, levels, fixed_at,
-                          cert_rho, cert_c, n_cert, kkt)
+    if y.size:
+        y = _refine(M[:, n:], b - M[:, :n] @ a, y, lo0[n:], up0[n:])
+    xe = np.concatenate([a, y])
+    certificate_residuals(M, b, xe, lo0, up0, w, levels, fixed_at, cert_rho, cert_c, n_cert, kkt)
     # The continuation's own free variables, corrected to the exact activations, are
     # usually enough; otherwise (equations off by more than round-off) a final LP, as on the
     # LP path, picks them for the exact activations.
@@ -401,6 +450,8 @@ def _continuation(
         qp.g[ib] = 0.0
         qp.l[ib], qp.u[ib] = 0.0, 0.0
         qp.gu[ia] = np.inf
+        if mc:  # the free cost held at its first-level optimum, as on the LP path
+            qp.gu[-1] = float(sp.cost1[costly] @ res.z[nx + 1 :]) + tol
         band = 0.0
         while True:
             qp.l[ia] = np.maximum(a - band, p.lower)
@@ -412,15 +463,24 @@ def _continuation(
             band = 1e-9 if band == 0.0 else 100.0 * band
         if fin.status != "optimal":
             qp.g[:], qp.l[:], qp.u[:], qp.gu[:] = saved
-            return None
+            return refuse("final LP not solved")
         a = np.clip(fin.z[:n], qp.l[ia], qp.u[ia])
-        mu = _refine_free(sp, a, fin.z[n:nx].copy())
-        certificate_residuals(M, b, np.concatenate([a, mu]), lo0, up0, w, levels, fixed_at,
-                              cert_rho, cert_c, n_cert, kkt)
+        y = fin.z[n:nx].copy()
+        if mc:
+            mu_c = y[costly]
+            y = np.concatenate([y, np.maximum(-mu_c, 0.0)])
+            y[costly] = np.maximum(mu_c, 0.0)
+        y = _refine(M[:, n:], b - M[:, :n] @ a, y, lo0[n:], up0[n:])
+        xe = np.concatenate([a, y])
+        certificate_residuals(M, b, xe, lo0, up0, w, levels, fixed_at, cert_rho, cert_c,
+                              n_cert, kkt)
     if kkt[1] > 1e-7 or kkt[2] > 1e-7 or kkt[3] > _CONTINUATION_KKT:
         if need_lp:
             qp.g[:], qp.l[:], qp.u[:], qp.gu[:] = saved
-        return None
+        return refuse("certificate" + (" after final LP" if need_lp else ""))
+    mu = y[:m].copy()
+    if mc:
+        mu[costly] -= y[m:]
     distinct: list[float] = []
     for beta in levels[:n_cert]:  # zero-step certificates at the same β are one level
         beta = float(beta) + 0.0
@@ -445,23 +505,31 @@ def _continuation(
     )
 
 
+def _refine(
+    B: np.ndarray, r0: np.ndarray, y: np.ndarray, lo: np.ndarray, up: np.ndarray
+) -> np.ndarray:
+    """One least-squares correction of ``y`` in ``B y = r0`` on the entries strictly inside
+    ``[lo, up]``; kept only if it stays within the bounds and reduces the residual (∞-norm)."""
+    r = r0 - B @ y
+    inside = (y > lo + 1e-12) & (y < up - 1e-12)
+    if not inside.any() or not np.any(r):
+        return y
+    delta, *_ = np.linalg.lstsq(B[:, inside], r, rcond=None)
+    new = y.copy()
+    new[inside] += delta
+    ok = np.all(new >= lo) and np.all(new <= up)
+    r_new = r0 - B @ new
+    return new if ok and np.max(np.abs(r_new)) < np.max(np.abs(r)) else y
+
+
 def _refine_free(sp: ScaledProblem, a: np.ndarray, mu: np.ndarray) -> np.ndarray:
     """One least-squares correction of the free variables strictly inside their bounds.
 
     The final LP meets the equations to HiGHS's feasibility tolerance in the scaled rows,
     which is ~1e-6 N·m in the joints with the largest moment arms; the correction takes the
-    residual to round-off. Kept only if it stays within the bounds and reduces the residual.
+    residual to round-off (:func:`_refine`).
     """
-    r = sp.b - sp.A @ a - sp.B @ mu
-    inside = (mu > sp.free_lower + 1e-12) & (mu < sp.free_upper - 1e-12)
-    if not inside.any() or not np.any(r):
-        return mu
-    delta, *_ = np.linalg.lstsq(sp.B[:, inside], r, rcond=None)
-    new = mu.copy()
-    new[inside] += delta
-    ok = np.all(new >= sp.free_lower) and np.all(new <= sp.free_upper)
-    r_new = sp.b - sp.A @ a - sp.B @ new
-    return new if ok and np.max(np.abs(r_new)) < np.max(np.abs(r)) else mu
+    return _refine(sp.B, sp.b - sp.A @ a, mu, sp.free_lower, sp.free_upper)
 
 
 def _copy_qp(qp: StandardQP) -> StandardQP:

@@ -116,7 +116,8 @@ class Recruiter:
         # warm-start data only: the statistics survive a cold retry
         self._minmax = MinMaxState(lp_count=self._minmax.lp_count,
                                    reused_bases=self._minmax.reused_bases,
-                                   continuation_fallbacks=self._minmax.continuation_fallbacks)
+                                   continuation_fallbacks=self._minmax.continuation_fallbacks,
+                                   fallback_reasons=self._minmax.fallback_reasons)
         if self._backend is not None:
             self._backend.reset()
 

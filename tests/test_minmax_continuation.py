@@ -101,6 +101,109 @@ def test_continuation_on_the_shipped_cycle(skier):
     assert np.all(d_cont <= np.maximum(1e-7, 10.0 * d_self))
 
 
+def _costly_problem(rng, k, n, m):
+    """A random problem with reserves: one costly free variable per row (cost 1..1e3).
+
+    Some rows get a load the activations cannot carry, so the reserves are used; two
+    reserves have a finite bound on one side (the split keeps them inside).
+    """
+    A, B, b, w = _random_problem(rng, k, n, m)
+    b = b + rng.normal(0.0, 0.5, k) * (rng.random(k) < 0.4) * np.abs(A).sum(axis=1)
+    R = np.eye(k)[:, rng.permutation(k)] * rng.uniform(0.5, 2.0, k)
+    lower = np.concatenate([np.zeros(m), np.full(k, -np.inf)])
+    upper = np.concatenate([np.full(m, 10.0), np.full(k, np.inf)])
+    lower[m], upper[m + 1] = -50.0, 70.0
+    cost = np.concatenate([np.zeros(m), rng.uniform(1.0, 1e3, k)])
+    return A, b, dict(weights=w, B=np.hstack([B, R]), free_lower=lower, free_upper=upper,
+                      free_cost=cost)
+
+
+def _free_cost(sol, cost):
+    return float(cost @ np.abs(sol.free))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_continuation_with_costly_free_variables(seed):
+    """Reserves (Σ c |λ|): the split continuation gives the LP levels' point and cost."""
+    rng = np.random.default_rng(200 + seed)
+    k, n, m = 10, 120, 4
+    cont, lp = _recruiter("continuation", n, k, m + k), _recruiter("lp", n, k, m + k)
+    used = compared = costly = 0
+    for _ in range(5):
+        A, b, args = _costly_problem(rng, k, n, m)
+        before = cont.minmax_state.continuation_fallbacks
+        s1, s2 = cont.solve(A, b, **args), lp.solve(A, b, **args)
+        used += cont.minmax_state.continuation_fallbacks == before
+        assert s1.status in ("optimal", "inaccurate") and s2.status in ("optimal", "inaccurate")
+        c1, c2 = _free_cost(s1, args["free_cost"]), _free_cost(s2, args["free_cost"])
+        costly += c2 > 1.0
+        # the pinned free cost: the first level's optimum on both paths (≤ 1e-10 relative;
+        # absolute: cost up to 1e3 times free variables at round-off, ~1e-11)
+        assert c1 == pytest.approx(c2, rel=1e-10, abs=1e-7)
+        if s2.status == "optimal":  # the LP levels certified their own point
+            compared += 1
+            np.testing.assert_allclose(s1.x, s2.x, atol=1e-9)
+            # the last level (all remaining elements at their lower bounds, β* = 0) comes out
+            # of the LP as round-off of the LP tolerance (measured 1.2e-8)
+            np.testing.assert_allclose(s1.levels, s2.levels, atol=1e-7)
+    assert used >= 4 and compared >= 3 and costly >= 3
+
+
+def test_continuation_on_shipped_reserve_frames(skier):
+    """Reserve frames of the study (heel lift, reserves on every coordinate, penalty 1e3).
+
+    The continuation against the LP levels, with the tolerance rule of the shipped-cycle
+    test, and the same pinned reserve cost.
+    """
+    from skier_pin import motion
+    from skier_pin.simulate import STUDY_STRENGTH, FrameSolver, study_reserves
+
+    trial = motion.load_shipped("heel_lift", "medium", skier)
+    res = study_reserves(skier)
+    fs = FrameSolver(skier, "hill", rc.MinMax(), strength=STUDY_STRENGTH, reserves=res,
+                     reactions=False)
+    w = rc.decomposition_weights(skier.parameters.F_max, skier.muscle_groups, float("inf"))
+    R = fs._reserve_cols
+    nres = R.shape[1]
+    # frames the study solves with reserves (the muscles and contacts cannot carry them)
+    frames = [0, 2, 4, 6, 8, 10, 12, 18, 20, 22, 24, 50, 52, 55, 57, 59]
+    probs = []
+    for k in frames:
+        p = fs.frame_problem(trial, k)
+        m0 = p.eq.B.shape[1]
+        probs.append(dict(A=p.A, b=p.b, B=np.hstack([p.eq.B, R]),
+                          free_lower=np.concatenate([p.eq.free_lower, np.full(nres, -np.inf)]),
+                          free_upper=np.concatenate([p.eq.free_upper, np.full(nres, np.inf)]),
+                          free_cost=np.concatenate([np.zeros(m0), np.full(nres, res.penalty)]),
+                          weights=w))
+    n, k, m = skier.n_muscles, skier.nv, probs[0]["B"].shape[1]
+    cont, lp = _recruiter("continuation", n, k, m), _recruiter("lp", n, k, m)
+    d_cont, d_self, certified, costs = [], [], [], []
+    for p in probs:
+        s1, s2 = cont.solve(**p), lp.solve(**p)
+        s3 = _recruiter("lp", n, k, m).solve(**p)  # the LP levels again, cold
+        assert s1.status in ("optimal", "inaccurate")
+        c1, c2, c3 = (_free_cost(s, p["free_cost"]) for s in (s1, s2, s3))
+        costs.append(c2)
+        # the reserve cost [penalty × N·m] to 1e-8 relative, or as well as the LP levels
+        # agree with themselves (their final LPs leave λ to HiGHS's tolerance: measured up
+        # to 1.2e-5 of 18.1 between a warm and a cold start)
+        assert abs(c1 - c2) <= max(1e-8 * max(1.0, c2), 10.0 * abs(c3 - c2))
+        # The LP levels flag most reserve frames "inaccurate" (their level certificates'
+        # complementarity is above 1e-8; the equations hold): compared all the same.
+        if s2.status in ("optimal", "inaccurate") and s3.status in ("optimal", "inaccurate"):
+            d_cont.append(np.max(np.abs(s1.x - s2.x)))
+            d_self.append(np.max(np.abs(s3.x - s2.x)))
+            certified.append(s1.status == "optimal")
+    d_cont, d_self, certified = np.array(d_cont), np.array(d_self), np.array(certified)
+    assert np.mean(np.array(costs) > 1e-3) >= 0.9  # the reserves are really used
+    assert cont.minmax_state.continuation_fallbacks <= 0.5 * len(probs)
+    assert len(d_cont) >= 0.8 * len(probs) and certified.mean() >= 0.5
+    tight = d_cont <= np.maximum(1e-9, 10.0 * d_self)
+    assert tight[certified].mean() >= 0.85
+    assert np.all(d_cont <= np.maximum(1e-7, 10.0 * d_self))
+
+
 def test_certificate_detects_a_wrong_point():
     """Two elements sharing a unit load: the lexicographic optimum is (1/2, 1/2) at β = 1/2."""
     M = np.array([[1.0, 1.0]])
