@@ -90,6 +90,9 @@ class Recruiter:
         self.minmax_method = minmax_method
         self._previous: tuple[np.ndarray, np.ndarray] | None = None  # (a, λ)
         self._minmax = MinMaxState()
+        # The previous frame was infeasible: infeasible frames come in runs (e.g. the study's
+        # reserve frames), so the next one asks the phase-1 LP first (see :meth:`solve`).
+        self._after_infeasible = False
 
     def _check_names(self, names: Sequence[str] | None) -> list[str] | None:
         if names is None:
@@ -154,8 +157,23 @@ class Recruiter:
         names = self._check_names(row_names) if row_names is not None else self.row_names
         raise_inf = self.raise_on_infeasible if raise_on_infeasible is None else raise_on_infeasible
         sp = scale_problem(prob)
-        out = self._dispatch(sp)
-        if out.status != "optimal":
+        # The phase-1 LP (fresh, cold) decides infeasibility below in any case. Asked first
+        # when the previous frame was infeasible, it spares an infeasible frame the solve;
+        # asked when the solver reports "infeasible", the cold retry (measured on the study's
+        # reserve frames, strict min/max: ~38 -> ~7 ms per infeasible frame; a feasible
+        # frame after an infeasible one pays the ~7 ms phase-1 LP extra).
+        phase1 = least_violation(sp) if self._after_infeasible else None
+        if phase1 is not None and phase1.shortfall > feasibility_tolerance(prob):
+            inf = float("inf")
+            out = Outcome(np.zeros(self.n), np.zeros(self.m), "infeasible", 0, 0,
+                          KKTResiduals(inf, inf, inf, inf))
+        else:
+            out = self._dispatch(sp)
+            if out.status == "infeasible" and phase1 is None:
+                phase1 = least_violation(sp)
+        if out.status != "optimal" and not (
+            phase1 is not None and phase1.shortfall > feasibility_tolerance(prob)
+        ):
             # Warm starts can mislead a solver (proxsuite has reported a feasible frame
             # "primal infeasible" from the previous frame's iterate): retry once cold.
             self.reset()
@@ -195,9 +213,10 @@ class Recruiter:
                 f"the point is feasible but not optimal to {_KKT_OK:g}"
             )
         if status != "optimal":
-            phase1 = least_violation(sp)
+            phase1 = phase1 if phase1 is not None else least_violation(sp)
             if phase1.shortfall > feasibility_tolerance(prob):
                 self.reset()
+                self._after_infeasible = True
                 err = infeasible_error(phase1, prob.b, names)
                 if raise_inf:
                     raise err
@@ -224,6 +243,7 @@ class Recruiter:
             self.reset()
         else:
             self._previous = (a.copy(), lam.copy())
+        self._after_infeasible = False
         return Solution(
             x=a,
             free=lam,
