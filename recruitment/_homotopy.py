@@ -36,9 +36,14 @@ elements at zero, contact forces at zero, fixed elements in the basis):
 * Harris's two-pass ratio test with tolerance ``_HARRIS``; rates below ``_RATE_TOL`` never block
   (over the whole continuation they move a variable by less than that);
 * entering columns need ``|α_q| > _PIV_REL · max|α|``; a row that no column can take over but
-  that would cross its bound by less than ``_HARRIS`` before the floor is ignored until the
+  that would cross its bound by less than ``_DRIFT_TOL`` before the floor is ignored until the
   rates change; a certificate whose skipped small entries have wrong-sign multipliers above
-  ``_SIGN_TOL`` is refused; degenerate steps switch to Bland's rule after ``_BLAND_AFTER``.
+  ``_SIGN_TOL`` is refused; degenerate steps switch to Bland's rule after ``_BLAND_AFTER``;
+* a pivot below that tolerance (the only way on past such a wrong-sign entry) is tried on a
+  copy first; if the new basis is numerically singular, the blocking row is ignored instead
+  when it would leave its bound by less than ``_SKIP_TOL`` down to the floor (measured on the
+  shipped cycles: rates ~1e-8 in rows with entries ~1e6; 12 of the 34 frames that ended
+  "singular" then finish), and ignored rows that leave their bounds by more end the run.
 
 Any failure (no crossover basis, a singular basis, the pivot limit, a refused certificate, an
 ignored row drifting out of bounds) returns a nonzero status and the caller solves the frame
@@ -68,6 +73,7 @@ _HARRIS = 1e-11  # feasibility tolerance of the ratio test [activation or scaled
 # move a variable by less than _RATE_TOL · β₀, and at degenerate vertices they are round-off.
 _RATE_TOL = 1e-10
 _DRIFT_TOL = 1e-9  # a row no column can take over is ignored if it drifts less than this
+_SKIP_TOL = 1e-8  # an ignored row may leave its bounds by this much (then: NOT_FEASIBLE)
 _SIGN_TOL = 1e-6  # wrong-sign multiplier accepted in a certificate (= the final KKT test)
 _BLAND_AFTER = 40
 
@@ -249,6 +255,7 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
         elif s == FREE:
             x[j] = 0.0
     Binv = np.empty((k, k))
+    Btry = np.empty((k, k))
     if not _refactor(M, basic, Binv):
         return SINGULAR, 0, 0
     _basic_values(M, b, basic, state, x, Binv)
@@ -359,7 +366,7 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
         for p in range(k):
             if skip[p]:
                 j = basic[p]
-                if x[j] < lo[j] - 1e-8 or x[j] > _ub(j, n, up, w, free, beta) + 1e-8:
+                if x[j] < lo[j] - _SKIP_TOL or x[j] > _ub(j, n, up, w, free, beta) + _SKIP_TOL:
                     return NOT_FEASIBLE, n_cert, pivots
         if kind == 4:
             state[switch_j] = AT_MOVING
@@ -467,6 +474,20 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
             n_cert += 1
             skip[:] = False
             continue
+        if small_pivot:
+            # Try the new basis first: on the shipped cycles a small pivot (|α_q| ~1e-8 in a
+            # row with entries ~1e6) nearly always leaves it numerically singular. The row r
+            # then blocks at a rate ``excess`` of ~1e-8: if over the rest of the continuation
+            # it would cross its bound by less than the tolerance of ignored rows, ignore it
+            # (as a round-off coupling) instead of giving up.
+            basic[p] = q
+            ok = _refactor(M, basic, Btry)
+            basic[p] = r
+            if not ok:
+                if abs(excess) * (beta - floor) <= _SKIP_TOL:
+                    skip[p] = True
+                    continue
+                return SINGULAR, n_cert, pivots
         # pivot: q enters at position p, r leaves at the bound it met
         d = Binv @ M[:, q].copy()
         piv = d[p]
