@@ -42,8 +42,10 @@ elements at zero, contact forces at zero, fixed elements in the basis):
 * a pivot below that tolerance (the only way on past such a wrong-sign entry) is tried on a
   copy first; if the new basis is numerically singular, the blocking row is ignored instead
   when it would leave its bound by less than ``_SKIP_TOL`` down to the floor (measured on the
-  shipped cycles: rates ~1e-8 in rows with entries ~1e6; 12 of the 34 frames that ended
-  "singular" then finish), and ignored rows that leave their bounds by more end the run.
+  shipped cycles: rates ~1e-8..3e-7 in rows with entries ~1e6, mostly contact forces at zero),
+  and ignored rows that leave their bounds by more end the run. Such a run returns
+  ``OK_IGNORED``: its levels can be off by ~1e-8 (the ignored drift), so the caller accepts it
+  only with a level certificate to 1e-8 (the Recruiter's "optimal"), else solves by LPs.
 
 Any failure (no crossover basis, a singular basis, the pivot limit, a refused certificate, an
 ignored row drifting out of bounds) returns a nonzero status and the caller solves the frame
@@ -64,6 +66,8 @@ from numba import njit
 BASIC, AT_LOWER, AT_UPPER, AT_MOVING, FIXED, FREE = 0, 1, 2, 3, 4, 5
 # return codes
 OK, NO_BASIS, SINGULAR, PIVOT_LIMIT, NOT_FEASIBLE, NO_CERTIFICATE = 0, 1, 2, 3, 4, 5
+# finished, but a row was ignored in place of a numerically singular pivot (module docstring)
+OK_IGNORED = 6
 
 _REFACTOR = 32
 _INVERSE_TOL = 1e-6  # largest ‖B⁻¹B − I‖ of an accepted basis (the final KKT test decides)
@@ -73,7 +77,7 @@ _HARRIS = 1e-11  # feasibility tolerance of the ratio test [activation or scaled
 # move a variable by less than _RATE_TOL · β₀, and at degenerate vertices they are round-off.
 _RATE_TOL = 1e-10
 _DRIFT_TOL = 1e-9  # a row no column can take over is ignored if it drifts less than this
-_SKIP_TOL = 1e-8  # an ignored row may leave its bounds by this much (then: NOT_FEASIBLE)
+_SKIP_TOL = 1e-7  # an ignored row may leave its bounds by this much (then: NOT_FEASIBLE)
 _SIGN_TOL = 1e-6  # wrong-sign multiplier accepted in a certificate (= the final KKT test)
 _BLAND_AFTER = 40
 
@@ -182,7 +186,9 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
         kkt: (4,) out: stationarity, primal, bounds, complementarity residuals (∞-norms).
 
     Returns:
-        ``(status, n_certificates, pivots)``; status ``OK`` or a failure code.
+        ``(status, n_certificates, pivots)``; status ``OK``, ``OK_IGNORED`` (finished, but a
+        row was ignored in place of a singular pivot: the caller then asks for a tighter
+        certificate) or a failure code.
     """
     k, nx = M.shape
     n = w.size
@@ -274,6 +280,7 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
     fixed_at[:] = -1
     vmove = np.zeros(nx)
     skip = np.zeros(k, dtype=np.bool_)  # positions whose blocking was round-off
+    ignored = False  # a row ignored in place of a singular pivot
     while n_free > 0:
         if pivots > max_pivots:
             return PIVOT_LIMIT, n_cert, pivots
@@ -486,6 +493,7 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
             if not ok:
                 if abs(excess) * (beta - floor) <= _SKIP_TOL:
                     skip[p] = True
+                    ignored = True
                     continue
                 return SINGULAR, n_cert, pivots
         # pivot: q enters at position p, r leaves at the bound it met
@@ -519,7 +527,7 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
             since_refactor = 0
             _basic_values(M, b, basic, state, x, Binv)
     certificate_residuals(M, b, x, lo0, up0, w, levels, fixed_at, cert_rho, cert_c, n_cert, kkt)
-    return OK, n_cert, pivots
+    return (OK_IGNORED if ignored else OK), n_cert, pivots
 
 
 @njit(cache=True)

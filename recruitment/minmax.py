@@ -84,6 +84,9 @@ _REUSE_DIFF = 32
 # above 1e-8 as "inaccurate" (module docstring of _homotopy: multipliers of 1e2-1e3 times
 # the 1e-9..1e-11 feasibility offsets of the continuation).
 _CONTINUATION_KKT = 1e-6
+# The same for a run that ignored a row in place of a singular pivot (``OK_IGNORED``): its
+# levels can be off by the ignored drift (~1e-8), so only a certified result is kept.
+_IGNORED_KKT = 1e-8
 _DUAL_CERTIFICATE = 1e-7  # multiplier above which a tight row is certainly tight in every optimum
 
 
@@ -377,7 +380,7 @@ def _continuation(
     ``μ⁺ = max(μ, 0)``, ``μ⁻ = max(−μ, 0)`` of the first LP's point, on which the equation
     holds exactly.
     """
-    from ._homotopy import OK, certificate_residuals, minmax_continuation
+    from ._homotopy import OK, OK_IGNORED, certificate_residuals, minmax_continuation
 
     p = sp.original
     n, m, k = p.n, p.m, p.k
@@ -425,8 +428,9 @@ def _continuation(
     status, n_cert, pivots = minmax_continuation(
         M, b, lo, up, w, ~determined, x, float(res.z[ib]), 1e-8, 20 * (x.size + kx),
         levels, fixed_at, cert_rho, cert_c, kkt)
-    if status != OK:
+    if status not in (OK, OK_IGNORED):
         return refuse(f"status {int(status)}")
+    kkt_max = _IGNORED_KKT if status == OK_IGNORED else _CONTINUATION_KKT
     if kkt[1] > 1e-7 or kkt[2] > 1e-7:
         return refuse("continuation point infeasible")
     # exact activations: the level value, or the lower bound at the last (floor) level
@@ -444,7 +448,7 @@ def _continuation(
     # The continuation's own free variables, corrected to the exact activations, are
     # usually enough; otherwise (equations off by more than round-off) a final LP, as on the
     # LP path, picks them for the exact activations.
-    need_lp = m and (kkt[1] > 1e-10 or kkt[2] > 1e-10 or kkt[3] > _CONTINUATION_KKT)
+    need_lp = m and (kkt[1] > 1e-10 or kkt[2] > 1e-10 or kkt[3] > kkt_max)
     if need_lp:
         saved = (qp.g.copy(), qp.l.copy(), qp.u.copy(), qp.gu.copy())
         qp.g[ib] = 0.0
@@ -474,10 +478,11 @@ def _continuation(
         xe = np.concatenate([a, y])
         certificate_residuals(M, b, xe, lo0, up0, w, levels, fixed_at, cert_rho, cert_c,
                               n_cert, kkt)
-    if kkt[1] > 1e-7 or kkt[2] > 1e-7 or kkt[3] > _CONTINUATION_KKT:
+    if kkt[1] > 1e-7 or kkt[2] > 1e-7 or kkt[3] > kkt_max:
         if need_lp:
             qp.g[:], qp.l[:], qp.u[:], qp.gu[:] = saved
-        return refuse("certificate" + (" after final LP" if need_lp else ""))
+        return refuse("certificate" + (" after final LP" if need_lp else "")
+                      + (" (row ignored)" if status == OK_IGNORED else ""))
     mu = y[:m].copy()
     if mc:
         mu[costly] -= y[m:]
