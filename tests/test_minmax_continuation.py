@@ -204,6 +204,39 @@ def test_continuation_on_shipped_reserve_frames(skier):
     assert np.all(d_cont <= np.maximum(1e-7, 10.0 * d_self))
 
 
+def test_runs_of_infeasible_frames():
+    """Infeasible frames in a run (the study's reserve frames): the same verdicts and
+    diagnoses as a fresh Recruiter, the solve skipped after an infeasible frame (the phase-1
+    LP decides first), and feasible frames after them solved as from scratch."""
+    rng = np.random.default_rng(7)
+    k, n, m = 10, 120, 4
+    A, B, b, w = _random_problem(rng, k, n, m)
+    args = dict(weights=w, B=B, free_lower=0.0, free_upper=10.0)
+    big = b + 50.0 * np.abs(A).sum(axis=1) * (np.arange(k) == 3)  # row 3 out of reach
+    names = [f"q{i}" for i in range(k)]
+    rec = rc.Recruiter(rc.MinMax(), n=n, k=k, m=m, row_names=names)
+    for rhs, feasible in ((b, True), (big, False), (1.01 * big, False), (b, True),
+                          (big, False), (0.99 * b, True)):
+        fresh = rc.Recruiter(rc.MinMax(), n=n, k=k, m=m, row_names=names)
+        if feasible:
+            s1, s2 = rec.solve(A, rhs, **args), fresh.solve(A, rhs, **args)
+            assert s1.status == s2.status == "optimal"
+            np.testing.assert_allclose(s1.x, s2.x, atol=1e-9)
+            continue
+        with pytest.raises(rc.InfeasibleError) as e1:
+            rec.solve(A, rhs, **args)
+        with pytest.raises(rc.InfeasibleError) as e2:
+            fresh.solve(A, rhs, **args)
+        assert str(e1.value) == str(e2.value) and "q3" in str(e1.value)
+        assert list(e1.value.rows) == [3] and list(e1.value.row_names) == ["q3"]
+        assert e1.value.shortfall == pytest.approx(e2.value.shortfall, rel=1e-12)
+        # without raising: the same diagnosis, and, the previous frame being infeasible,
+        # no solve (0 subproblems)
+        again = rec.solve(A, rhs, raise_on_infeasible=False, **args)
+        assert again.status == "infeasible" and again.message == str(e2.value)
+        assert again.iterations == 0
+
+
 def test_certificate_detects_a_wrong_point():
     """Two elements sharing a unit load: the lexicographic optimum is (1/2, 1/2) at β = 1/2."""
     M = np.array([[1.0, 1.0]])
