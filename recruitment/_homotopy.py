@@ -43,9 +43,10 @@ elements at zero, contact forces at zero, fixed elements in the basis):
   copy first; if the new basis is numerically singular, the blocking row is ignored instead
   when it would leave its bound by less than ``_SKIP_TOL`` down to the floor (measured on the
   shipped cycles: rates ~1e-8..3e-7 in rows with entries ~1e6, mostly contact forces at zero),
-  and ignored rows that leave their bounds by more end the run. Such a run returns
-  ``OK_IGNORED``: its levels can be off by ~1e-8 (the ignored drift), so the caller accepts it
-  only with a level certificate to 1e-8 (the Recruiter's "optimal"), else solves by LPs.
+  and ignored rows that leave their bounds by more end the run. Such a run, and one in which
+  any ignored row leaves its bounds by more than ``_DRIFTED``, returns ``OK_IGNORED``: its
+  levels can be off by ~1e-8 (the ignored drift), so the caller accepts it only with a level
+  certificate to 1e-8 (the Recruiter's "optimal"), else solves by LPs.
 
 Any failure (no crossover basis, a singular basis, the pivot limit, a refused certificate, an
 ignored row drifting out of bounds) returns a nonzero status and the caller solves the frame
@@ -78,6 +79,7 @@ _HARRIS = 1e-11  # feasibility tolerance of the ratio test [activation or scaled
 _RATE_TOL = 1e-10
 _DRIFT_TOL = 1e-9  # a row no column can take over is ignored if it drifts less than this
 _SKIP_TOL = 1e-7  # an ignored row may leave its bounds by this much (then: NOT_FEASIBLE)
+_DRIFTED = 1e-8  # ... and by more than this only in an OK_IGNORED run
 _SIGN_TOL = 1e-6  # wrong-sign multiplier accepted in a certificate (= the final KKT test)
 _BLAND_AFTER = 40
 
@@ -280,7 +282,7 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
     fixed_at[:] = -1
     vmove = np.zeros(nx)
     skip = np.zeros(k, dtype=np.bool_)  # positions whose blocking was round-off
-    ignored = False  # a row ignored in place of a singular pivot
+    ignored = False  # a row ignored in place of a singular pivot, or drifting > _DRIFTED
     while n_free > 0:
         if pivots > max_pivots:
             return PIVOT_LIMIT, n_cert, pivots
@@ -373,8 +375,11 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
         for p in range(k):
             if skip[p]:
                 j = basic[p]
-                if x[j] < lo[j] - _SKIP_TOL or x[j] > _ub(j, n, up, w, free, beta) + _SKIP_TOL:
+                out = max(lo[j] - x[j], x[j] - _ub(j, n, up, w, free, beta))
+                if out > _SKIP_TOL:
                     return NOT_FEASIBLE, n_cert, pivots
+                if out > _DRIFTED:
+                    ignored = True  # beyond the tolerance of ignored rows before OK_IGNORED
         if kind == 4:
             state[switch_j] = AT_MOVING
             x[switch_j] = beta / w[switch_j]
