@@ -237,6 +237,40 @@ def test_runs_of_infeasible_frames():
         assert again.iterations == 0
 
 
+def test_inaccurate_point_needs_no_phase1(monkeypatch):
+    """A result flagged "inaccurate" by the KKT check whose point satisfies the equations is
+    itself the proof of feasibility: no phase-1 LP is solved, and the message says so."""
+    import recruitment.recruiter as recruiter_module
+    from recruitment.standard import BackendResult
+
+    rng = np.random.default_rng(3)
+    k, n, m = 10, 120, 4
+    A, B, b, w = _random_problem(rng, k, n, m)
+    vertex = rc.solve(A, b, rc.Linear(), B=B, free_lower=0.0)
+    scale = 1.0 / np.abs(B).max(axis=0)  # the package's free-variable scaling
+
+    class Liar:  # answers with the (feasible, not Quadratic-optimal) LP vertex, "optimal"
+        name = "liar"
+
+        def solve(self, qp):
+            z = np.concatenate([vertex.x, vertex.free / scale])
+            return BackendResult(z, np.zeros(qp.n_eq), np.zeros(qp.n_in), np.zeros(qp.nz),
+                                 "optimal", 1)
+
+        def reset(self):
+            pass
+
+    def no_phase1(sp):
+        raise AssertionError("phase-1 LP solved for a feasible point")
+
+    monkeypatch.setattr(recruiter_module, "make_backend", lambda *args, **kwargs: Liar())
+    monkeypatch.setattr(recruiter_module, "least_violation", no_phase1)
+    sol = rc.Recruiter(rc.Quadratic(), n, k, m).solve(A, b, B=B, free_lower=0.0)
+    assert sol.status == "inaccurate" and "KKT" in sol.message
+    assert "frame is feasible: residual" in sol.message
+    np.testing.assert_allclose(sol.x, vertex.x)
+
+
 def test_certificate_detects_a_wrong_point():
     """Two elements sharing a unit load: the lexicographic optimum is (1/2, 1/2) at β = 1/2."""
     M = np.array([[1.0, 1.0]])
