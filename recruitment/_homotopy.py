@@ -52,10 +52,16 @@ Any failure (no crossover basis, a singular basis, the pivot limit, a refused ce
 ignored row drifting out of bounds) returns a nonzero status and the caller solves the frame
 by LP levels. :func:`certificate_residuals` evaluates every level's KKT conditions at the final
 point, independently of how it was found; the caller refuses results above its tolerance.
-Measured (``skier-pin bench``, heel-lift cycle): median 25 ms vs 78 ms per frame for the LP
-levels, 17 % of the solves handed back. Against the LP levels (tests/test_minmax_continuation.py):
-1e-9 on random problems; on the shipped frames 1e-9 or as close as the LP levels' own warm and
-cold starts (ill-conditioned late levels, up to 3e-6) on most frames, 1e-7 on all.
+Measured (``skier-pin bench``, heel-lift cycle, before the small-pivot rule and the loop
+kernels): median 25 ms vs 78 ms per frame for the LP levels, 17 % of the solves handed back.
+Three study cycles (reserves as fallback, costly free variables included), after them: the
+kernel ~6.5 ms per frame, 16 of 137 no-reserve and 12 of 43 reserve solves handed back.
+Against the LP levels (tests/test_minmax_continuation.py): 1e-9 on random problems, with and
+without costly free variables; on the shipped frames 1e-9 or as close as the LP levels' own
+warm and cold starts (ill-conditioned late levels, up to 3e-6) on most frames, 1e-7 on all.
+A last level just above the floor is kept as found, while the LP path rounds a β* within 1e-6
+of the first level's down to the floor, so the two can differ there by up to ~1e-6·β₁ (seen
+once, 6.4e-7, on a heel-lift reserve frame in one warm-start sequence).
 """
 
 from __future__ import annotations
