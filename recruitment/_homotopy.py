@@ -2,7 +2,9 @@ r"""Strict min/max as one continuation in β: all levels from one basis, compile
 
 The level LPs of :func:`recruitment.minmax.solve_minmax_strict` differ only in which elements
 are fixed, so instead of solving them one by one we follow the optimum while lowering β.
-Variables ``x = [a, μ]`` (``nx = n + m``) satisfy ``M x = b`` (``M = [A B]``, k rows), constant
+Variables ``x = [a, μ]`` (``nx = n + m``) satisfy ``M x = b`` (``M = [A B]``, k rows; any
+further columns and rows after the elements' are treated alike, which is how the caller passes
+costly free variables split into ``μ⁺, μ⁻ ≥ 0`` with their cost pinned by one row), constant
 bounds ``lo ≤ x ≤ up`` and, for the elements still in the max, the *moving* bound
 ``a_i ≤ β / w_i``. A basis is k columns of M; each nonbasic column sits at its lower bound, its
 constant upper bound, its moving bound (it then moves with β at rate ``-1/w_i`` per unit
@@ -34,18 +36,32 @@ elements at zero, contact forces at zero, fixed elements in the basis):
 * Harris's two-pass ratio test with tolerance ``_HARRIS``; rates below ``_RATE_TOL`` never block
   (over the whole continuation they move a variable by less than that);
 * entering columns need ``|α_q| > _PIV_REL · max|α|``; a row that no column can take over but
-  that would cross its bound by less than ``_HARRIS`` before the floor is ignored until the
+  that would cross its bound by less than ``_DRIFT_TOL`` before the floor is ignored until the
   rates change; a certificate whose skipped small entries have wrong-sign multipliers above
-  ``_SIGN_TOL`` is refused; degenerate steps switch to Bland's rule after ``_BLAND_AFTER``.
+  ``_SIGN_TOL`` is refused; degenerate steps switch to Bland's rule after ``_BLAND_AFTER``;
+* a pivot below that tolerance (the only way on past such a wrong-sign entry) is tried on a
+  copy first; if the new basis is numerically singular, the blocking row is ignored instead
+  when it would leave its bound by less than ``_SKIP_TOL`` down to the floor (measured on the
+  shipped cycles: rates ~1e-8..3e-7 in rows with entries ~1e6, mostly contact forces at zero),
+  and ignored rows that leave their bounds by more end the run. Such a run, and one in which
+  any ignored row leaves its bounds by more than ``_DRIFTED``, returns ``OK_IGNORED``: its
+  levels can be off by ~1e-8 (the ignored drift), so the caller accepts it only with a level
+  certificate to 1e-8 (the Recruiter's "optimal"), else solves by LPs.
 
 Any failure (no crossover basis, a singular basis, the pivot limit, a refused certificate, an
 ignored row drifting out of bounds) returns a nonzero status and the caller solves the frame
 by LP levels. :func:`certificate_residuals` evaluates every level's KKT conditions at the final
 point, independently of how it was found; the caller refuses results above its tolerance.
-Measured (``skier-pin bench``, heel-lift cycle): median 25 ms vs 78 ms per frame for the LP
-levels, 17 % of the solves handed back. Against the LP levels (tests/test_minmax_continuation.py):
-1e-9 on random problems; on the shipped frames 1e-9 or as close as the LP levels' own warm and
-cold starts (ill-conditioned late levels, up to 3e-6) on most frames, 1e-7 on all.
+Measured (``skier-pin bench``, heel-lift cycle, before the small-pivot rule and the loop
+kernels): median 25 ms vs 78 ms per frame for the LP levels, 17 % of the solves handed back.
+Three study cycles (reserves as fallback, costly free variables included), after them: the
+kernel ~6.5 ms per frame, 16 of 137 no-reserve and 12 of 43 reserve solves handed back.
+Against the LP levels (tests/test_minmax_continuation.py): 1e-9 on random problems, with and
+without costly free variables; on the shipped frames 1e-9 or as close as the LP levels' own
+warm and cold starts (ill-conditioned late levels, up to 3e-6) on most frames, 1e-7 on all.
+A last level just above the floor is kept as found, while the LP path rounds a β* within 1e-6
+of the first level's down to the floor, so the two can differ there by up to ~1e-6·β₁ (seen
+once, 6.4e-7, on a heel-lift reserve frame in one warm-start sequence).
 """
 
 from __future__ import annotations
@@ -57,6 +73,8 @@ from numba import njit
 BASIC, AT_LOWER, AT_UPPER, AT_MOVING, FIXED, FREE = 0, 1, 2, 3, 4, 5
 # return codes
 OK, NO_BASIS, SINGULAR, PIVOT_LIMIT, NOT_FEASIBLE, NO_CERTIFICATE = 0, 1, 2, 3, 4, 5
+# finished, but a row was ignored in place of a numerically singular pivot (module docstring)
+OK_IGNORED = 6
 
 _REFACTOR = 32
 _INVERSE_TOL = 1e-6  # largest ‖B⁻¹B − I‖ of an accepted basis (the final KKT test decides)
@@ -66,6 +84,8 @@ _HARRIS = 1e-11  # feasibility tolerance of the ratio test [activation or scaled
 # move a variable by less than _RATE_TOL · β₀, and at degenerate vertices they are round-off.
 _RATE_TOL = 1e-10
 _DRIFT_TOL = 1e-9  # a row no column can take over is ignored if it drifts less than this
+_SKIP_TOL = 1e-7  # an ignored row may leave its bounds by this much (then: NOT_FEASIBLE)
+_DRIFTED = 1e-8  # ... and by more than this only in an OK_IGNORED run
 _SIGN_TOL = 1e-6  # wrong-sign multiplier accepted in a certificate (= the final KKT test)
 _BLAND_AFTER = 40
 
@@ -82,23 +102,30 @@ def _invert(B, out):
     """Gauss-Jordan inverse with partial pivoting into ``out``; False if singular."""
     k = B.shape[0]
     out[:, :] = np.eye(k)
+    # explicit loops: the same arithmetic as row slices, without a temporary per row
+    # operation (4x faster at k = 40)
     for c in range(k):
         p = c + np.argmax(np.abs(B[c:, c]))
         if abs(B[p, c]) < 1e-14:
             return False
         if p != c:
-            for arr in (B, out):
-                tmp = arr[c, :].copy()
-                arr[c, :] = arr[p, :]
-                arr[p, :] = tmp
+            for j in range(k):
+                t = B[c, j]
+                B[c, j] = B[p, j]
+                B[p, j] = t
+                t = out[c, j]
+                out[c, j] = out[p, j]
+                out[p, j] = t
         piv = B[c, c]
-        B[c, :] /= piv
-        out[c, :] /= piv
+        for j in range(k):
+            B[c, j] /= piv
+            out[c, j] /= piv
         for i in range(k):
             if i != c and B[i, c] != 0.0:
                 f = B[i, c]
-                B[i, :] -= f * B[c, :]
-                out[i, :] -= f * out[c, :]
+                for j in range(k):
+                    B[i, j] -= f * B[c, j]
+                    out[i, j] -= f * out[c, j]
     return True
 
 
@@ -174,7 +201,9 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
         kkt: (4,) out: stationarity, primal, bounds, complementarity residuals (∞-norms).
 
     Returns:
-        ``(status, n_certificates, pivots)``; status ``OK`` or a failure code.
+        ``(status, n_certificates, pivots)``; status ``OK``, ``OK_IGNORED`` (finished, but a
+        row was ignored in place of a singular pivot: the caller then asks for a tighter
+        certificate) or a failure code.
     """
     k, nx = M.shape
     n = w.size
@@ -223,7 +252,9 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
             continue
         for _ in range(2):  # Gram-Schmidt, twice for orthogonality
             for p in range(nb):
-                v -= (Q[p] @ v) * Q[p]
+                cp = Q[p] @ v
+                for i in range(k):
+                    v[i] -= cp * Q[p, i]
         nrm = np.sqrt(np.sum(v * v))
         if nrm > 1e-9 * nrm0:
             Q[nb] = v / nrm
@@ -247,6 +278,7 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
         elif s == FREE:
             x[j] = 0.0
     Binv = np.empty((k, k))
+    Btry = np.empty((k, k))
     if not _refactor(M, basic, Binv):
         return SINGULAR, 0, 0
     _basic_values(M, b, basic, state, x, Binv)
@@ -265,6 +297,7 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
     fixed_at[:] = -1
     vmove = np.zeros(nx)
     skip = np.zeros(k, dtype=np.bool_)  # positions whose blocking was round-off
+    ignored = False  # a row ignored in place of a singular pivot, or drifting > _DRIFTED
     while n_free > 0:
         if pivots > max_pivots:
             return PIVOT_LIMIT, n_cert, pivots
@@ -357,8 +390,11 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
         for p in range(k):
             if skip[p]:
                 j = basic[p]
-                if x[j] < lo[j] - 1e-8 or x[j] > _ub(j, n, up, w, free, beta) + 1e-8:
+                out = max(lo[j] - x[j], x[j] - _ub(j, n, up, w, free, beta))
+                if out > _SKIP_TOL:
                     return NOT_FEASIBLE, n_cert, pivots
+                if out > _DRIFTED:
+                    ignored = True  # beyond the tolerance of ignored rows before OK_IGNORED
         if kind == 4:
             state[switch_j] = AT_MOVING
             x[switch_j] = beta / w[switch_j]
@@ -465,6 +501,21 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
             n_cert += 1
             skip[:] = False
             continue
+        if small_pivot:
+            # Try the new basis first: on the shipped cycles a small pivot (|α_q| ~1e-8 in a
+            # row with entries ~1e6) nearly always leaves it numerically singular. The row r
+            # then blocks at a rate ``excess`` of ~1e-8: if over the rest of the continuation
+            # it would cross its bound by less than the tolerance of ignored rows, ignore it
+            # (as a round-off coupling) instead of giving up.
+            basic[p] = q
+            ok = _refactor(M, basic, Btry)
+            basic[p] = r
+            if not ok:
+                if abs(excess) * (beta - floor) <= _SKIP_TOL:
+                    skip[p] = True
+                    ignored = True
+                    continue
+                return SINGULAR, n_cert, pivots
         # pivot: q enters at position p, r leaves at the bound it met
         d = Binv @ M[:, q].copy()
         piv = d[p]
@@ -473,7 +524,9 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
         row = Binv[p, :] / piv
         for i in range(k):
             if i != p:
-                Binv[i, :] -= d[i] * row
+                di = d[i]
+                for j in range(k):
+                    Binv[i, j] -= di * row[j]
         Binv[p, :] = row
         basic[p] = q
         state[q] = BASIC
@@ -496,7 +549,7 @@ def minmax_continuation(M, b, lo, up, w, free, x, beta, feas_tol, max_pivots,
             since_refactor = 0
             _basic_values(M, b, basic, state, x, Binv)
     certificate_residuals(M, b, x, lo0, up0, w, levels, fixed_at, cert_rho, cert_c, n_cert, kkt)
-    return OK, n_cert, pivots
+    return (OK_IGNORED if ignored else OK), n_cert, pivots
 
 
 @njit(cache=True)
