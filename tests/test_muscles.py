@@ -473,7 +473,10 @@ def test_f0_and_H_nonnegative_everywhere(elems, model):
         check_hill_state(rows, L_mt, L_dot, s.active, 1.0, tol=1e-8)
         a = 0.37
         out = m.evaluate(L_mt, L_dot, a)
-        assert np.all(out.F_t >= s.F0 - 1e-9) and np.all(out.F_t <= s.tendon_force(1.0) + 1e-9)
+        # relative round-off too: a tendon stretched far past slack carries ~2e5 N at any
+        # activation (hypothesis found one: a = 0.37 came out 3e-11 N above a = 1)
+        tol = 1e-9 + 1e-13 * np.abs(s.tendon_force(1.0))
+        assert np.all(out.F_t >= s.F0 - tol) and np.all(out.F_t <= s.tendon_force(1.0) + tol)
 
 
 # ----------------------------------------------------------------------- special cases
