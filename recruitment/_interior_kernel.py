@@ -375,7 +375,7 @@ def interior_point(h, g, c, pw, ptr, rows, vals, e, l, u, tol, polish_mu, max_it
     hl = np.isfinite(l)
     hu = np.isfinite(u)
     zmask = (h <= 0.0) & (c <= 0.0) & ~hl & ~hu
-    flat, prod, pcol = _pairs(ptr, rows, vals, ~zmask, k + int(np.sum(zmask)))
+    flat, prod, pstart = _pairs(ptr, rows, vals, ~zmask, k + int(np.sum(zmask)))
     ety = np.zeros(nz)
     ez = np.zeros(k)
     rd = np.zeros(nz)
@@ -478,7 +478,7 @@ def interior_point(h, g, c, pw, ptr, rows, vals, e, l, u, tol, polish_mu, max_it
         for i in range(nz):
             sl[i] = z[i] - l[i] if hl[i] else 1.0
             su[i] = u[i] - z[i] if hu[i] else 1.0
-            isl[i] = 1.0 / sl[i]  # divisions once per iteration: they dominated the loops
+            isl[i] = 1.0 / sl[i]  # the reciprocals once, products below
             isu[i] = 1.0 / su[i]
         _grad_hess(h, g, c, pw, z, grad, hess)
         _rmatvec_into(ptr, rows, vals, y, ety)
@@ -535,7 +535,7 @@ def interior_point(h, g, c, pw, ptr, rows, vals, e, l, u, tol, polish_mu, max_it
             if not phi > 0.0:
                 return SINGULAR, it, False
             phiinv[i] = 1.0 / phi
-        _normal_pairs(flat, prod, pcol, phiinv, K, k)
+        _normal_pairs(flat, prod, pstart, phiinv, K, k)
         for jj in range(nZ):
             j = zidx[jj]
             for r in range(k):

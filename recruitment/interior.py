@@ -17,8 +17,10 @@ below its multiplier, Tapia's indicator) and the exact KKT point on it is solved
 columns make that KKT system singular but consistent; the correction from the interior point
 is found by regularized iterative refinement, which leaves the null space (the non-unique edge
 forces) alone; the activations, strictly convex, are unique. The polished point is kept only if
-it is feasible to 1e-10 and its bound multipliers have the right signs; then it is an exact KKT
-point of the whole QP.
+it is within 1e-12 of its bounds, meets the equations to 1e-10 (relative) and its bound
+multipliers have the right signs; then it is an exact KKT point of the whole QP. Power terms
+(``Σ c |z|^p``, the polynomial criteria without Newton QPs) enter the same iteration, and the
+polish then runs Newton's method on the active set.
 
 Infeasible frames (muscles too weak) make the iterates diverge; the solver stops at
 ``|y| > 1e12`` or the iteration limit and reports "infeasible" / "max_iter" within a few
@@ -40,7 +42,6 @@ from .standard import BackendResult, StandardQP
 __all__ = ["InteriorPointBackend"]
 
 _STATUS = {0: "optimal", 1: "max_iter", 2: "infeasible", 3: "error"}
-_FEAS = 1e-10  # feasibility required from the polished point (scaled problem)
 
 
 class InteriorPointBackend:
@@ -80,13 +81,15 @@ class InteriorPointBackend:
         self.warm_hits = 0  # statistics: calls solved by the previous active set alone
 
     def trace(self, qp: StandardQP) -> np.ndarray:
-        """Per-iteration primal/dual residual, μ and step of solving ``qp`` (diagnostics)."""
+        """Per-iteration primal/dual residual, μ and step of solving ``qp`` cold (diagnostics)."""
         self._trace = np.full((self.max_iter, 4), np.nan)
+        guess, self._guess = self._guess, None
         try:
             self.solve(qp)
             return self._trace
         finally:
             self._trace = np.zeros((0, 4))
+            self._guess = guess
 
     def reset(self) -> None:
         self._guess = None
