@@ -170,7 +170,8 @@ def bench_stages(model, trial, repeats: int) -> dict[str, dict[str, float]]:
              "solve_p3_proxsuite_reference": (rc.Polynomial(3), {"solver": "proxsuite"}),
              "solve_minmax": (rc.MinMax(), {}),
              "solve_minmax_lp_reference": (rc.MinMax(), {"minmax_method": "lp"}),
-             "solve_minmax_aux": (rc.MinMax(aux=1e-2), {})}
+             "solve_minmax_aux": (rc.MinMax(aux=1e-2), {}),
+             "solve_minmax_aux_proxsuite_reference": (rc.MinMax(aux=1e-2), {"solver": "proxsuite"})}
     # recruitment problems of the real cycle (Hill), built once
     problems = [_problem(fs, trial, k) for k in frames]
     # Frames the muscles carry without reserves, decided once by the first min/max LP
@@ -368,7 +369,7 @@ def run(quick: bool = False, json_path: str | None = None, out_dir: str | None =
     if med.get("solve_p2_naive_qpsolvers"):
         ratios["naive_qpsolvers_vs_persistent_p2"] = med["solve_p2_naive_qpsolvers"] / med[
             "solve_p2"]
-    for p in ("p2", "p3"):
+    for p in ("p2", "p3", "minmax_aux"):
         ratios[f"proxsuite_vs_interior_{p}"] = med[f"solve_{p}_proxsuite_reference"] / med[
             f"solve_{p}"]
     ratios["geometry_numpy_vs_kernel"] = med["geometry_numpy_reference"] / med["geometry"]

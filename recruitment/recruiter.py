@@ -12,6 +12,7 @@ from .criteria import Criterion, MinMax, Polynomial, is_lp
 from .infeasibility import feasibility_tolerance, infeasible_error, least_violation
 from .kkt import KKTResiduals
 from .minmax import MinMaxState, solve_minmax_aux, solve_minmax_strict
+from .minmax_aux import solve_minmax_aux_tied
 from .polynomial import solve_linear, solve_power, solve_quadratic
 from .problem import Problem, ScaledProblem, scale_problem, validate_problem
 from .solution import Solution
@@ -32,8 +33,9 @@ class Recruiter:
         criterion: :class:`~recruitment.Polynomial`, :class:`~recruitment.MinMax`, ...
         n: number of activations; k: number of equations; m: number of free variables.
         solver: backend name (see :mod:`recruitment.solvers`); None picks ``"interior"`` for
-            polynomial criteria with p != 1, ``"proxsuite"`` for MinMaxAux and ``"highs"`` for
-            LP-type ones.
+            QP-type criteria (polynomial with p != 1; MinMaxAux as box QPs with its max
+            elements tied to β, :mod:`recruitment.minmax_aux`, falling back to the one-QP
+            formulation with proxsuite) and ``"highs"`` for LP-type ones.
         row_names: names of the k rows, used in InfeasibleError messages.
         raise_on_infeasible: raise :class:`~recruitment.InfeasibleError` on an infeasible frame
             (default) instead of returning ``status="infeasible"``.
@@ -78,14 +80,17 @@ class Recruiter:
             raise ValueError(f"sizes must be n >= 1, k >= 0, m >= 0; got n={n}, k={k}, m={m}")
         self.criterion = criterion
         self.n, self.k, self.m = int(n), int(k), int(m)
-        # polynomial criteria (p != 1) only ever pose QPs without inequality rows
-        self._box_qp = isinstance(criterion, Polynomial) and not self._lp
+        # every QP-type criterion reaches the backend as QPs without inequality rows:
+        # polynomial (p != 1) directly, MinMaxAux through recruitment.minmax_aux
+        self._box_qp = not self._lp
         self.solver = resolve_name(solver, self._lp, self._box_qp)  # SolverNotFoundError early
         if self.solver == "interior" and not self._box_qp:
             raise ValueError(
-                f"solver='interior' solves the QPs of Polynomial(p) criteria with p != 1 only "
-                f"(no inequality rows); got {criterion!r}: use 'highs' (LP-type) or 'proxsuite'"
+                f"solver='interior' solves QP-type criteria (Polynomial(p) with p != 1, "
+                f"MinMax(aux > 0)); got {criterion!r}: use 'highs' for LP-type criteria"
             )
+        self._aux_fallback: Backend | None = None
+        self._aux_tied: np.ndarray | None = None  # MinMaxAux: the previous frame's tied set
         self._options = dict(solver_options or {})
         self._backend: Backend | None = None
         self.row_names = self._check_names(row_names)
@@ -126,6 +131,7 @@ class Recruiter:
     def reset(self) -> None:
         """Forget warm-start information (the next frame starts cold)."""
         self._previous = None
+        self._aux_tied = None
         # warm-start data only: the statistics survive a cold retry
         self._minmax = MinMaxState(lp_count=self._minmax.lp_count,
                                    reused_bases=self._minmax.reused_bases,
@@ -292,6 +298,17 @@ class Recruiter:
             )
         assert isinstance(c, MinMax)
         if c.aux > 0.0:
+            if be.name == "interior":
+                found = solve_minmax_aux_tied(
+                    sp, be, c.aux, self._aux_tied if self.warm_start else None)
+                if found is not None:
+                    out, self._aux_tied = found
+                    return out
+                self._aux_tied = None
+                # the tied set did not settle: the one-QP formulation (inequality rows)
+                if self._aux_fallback is None:
+                    self._aux_fallback = make_backend("proxsuite", False, None)
+                be = self._aux_fallback
             return solve_minmax_aux(sp, be, c.aux)
         if not self.warm_start:
             self._minmax.level1_basis = None

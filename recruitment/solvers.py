@@ -4,8 +4,9 @@ Names accepted by ``solver=``:
 
 ``"interior"``
     our compiled interior point on the k × k normal equations with an exact active-set
-    polish (:mod:`recruitment.interior`); QPs without inequality rows only, i.e. the
-    polynomial criteria. Default for those.
+    polish (:mod:`recruitment.interior`); QPs without inequality rows only: the polynomial
+    criteria, and MinMaxAux as box QPs with its max elements tied to β
+    (:mod:`recruitment.minmax_aux`). Default for QP-type criteria.
 ``"proxsuite"``
     proxsuite dense ProxQP kept alive across calls (``init`` once, then ``update`` with only the
     matrices/vectors that changed; warm start ``WARM_START_WITH_PREVIOUS_RESULT``). Default for

@@ -116,8 +116,8 @@ def test_rejects_inequality_rows_and_unknown_options():
         InteriorPointBackend().solve(with_rows)
     with pytest.raises(ValueError, match="valid: \\['max_iter', 'polish_mu', 'tol'\\]"):
         InteriorPointBackend({"eps_abs": 1e-9})
-    with pytest.raises(ValueError, match="Polynomial"):
-        rc.Recruiter(rc.MinMax(aux=1e-2), 5, 2, solver="interior")
+    with pytest.raises(ValueError, match="QP-type criteria"):
+        rc.Recruiter(rc.MinMax(), 5, 2, solver="interior")
 
 
 class _QPOnly:
@@ -204,3 +204,46 @@ def test_warm_active_set_gives_the_cold_solution(skier, skier_qps, p):
         assert a.status == b.status == "optimal"
         np.testing.assert_allclose(a.x, b.x, atol=1e-9 if p == 2.0 else 1e-7)
     assert warm.backend.warm_hits >= 1 and cold.backend.warm_hits == 0
+
+
+@pytest.mark.parametrize("seed", range(4))
+@pytest.mark.parametrize("aux", [1e-2, 1e-4])
+def test_minmax_aux_tied_set_equals_the_one_qp(seed, aux):
+    """MinMaxAux as box QPs with the max elements tied to β = the one QP with n rows."""
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_recruitment_random import make_problem
+
+    A, B, b, w, flo = make_problem(seed)
+    tied = rc.solve(A, b, rc.MinMax(aux=aux), weights=w, B=B, free_lower=flo)
+    one = rc.solve(A, b, rc.MinMax(aux=aux), weights=w, B=B, free_lower=flo, solver="proxsuite")
+    assert tied.status == one.status == "optimal" and tied.solver == "interior"
+    assert max(tied.kkt) < 1e-11  # certified in the one-QP formulation
+    np.testing.assert_allclose(tied.x, one.x, atol=1e-9)  # measured <= 2e-11
+
+
+def test_minmax_aux_on_the_skier_certified_and_not_beaten(skier, skier_qps):
+    """Skier frames: the tied-set result is a KKT point of the one QP, and proxsuite's one-QP
+    result is no better; activations within the strong-convexity distance (ε w a²/2) of its
+    objective excess (proxsuite is 1e-5 off on some frames: curvature ε w ~ 1e-2)."""
+    aux = 1e-2
+    w = rc.decomposition_weights(skier.parameters.F_max, skier.muscle_groups, float("inf"))
+    n, k, m = skier.n_muscles, skier.nv, skier_qps[0]["B"].shape[1]
+    rec = rc.Recruiter(rc.MinMax(aux=aux), n, k, m)
+    for pr in skier_qps:
+        sol = rec.solve(weights=w, **pr)
+        ref = rc.solve(criterion=rc.MinMax(aux=aux), weights=w, solver="proxsuite", **pr)
+        assert sol.status == "optimal" and max(sol.kkt) < 1e-10
+        if ref.status != "optimal":
+            continue
+
+        def f(x):
+            return float(np.max(w * x) + 0.5 * aux * np.sum(w * x * x))
+
+        # residuals in N·m: allow the reference's own equation error
+        slack = 1e-9 + 1e-6 * ref.equality_residual
+        excess = f(ref.x) - f(sol.x)
+        assert excess >= -slack
+        assert 0.5 * aux * np.sum(w * (ref.x - sol.x) ** 2) <= max(excess, 0.0) + slack

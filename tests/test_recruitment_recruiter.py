@@ -7,7 +7,7 @@ import pytest
 
 import recruitment as rc
 from recruitment.interior import InteriorPointBackend
-from recruitment.solvers import HighsBackend, ProxsuiteBackend, QpsolversBackend
+from recruitment.solvers import HighsBackend, QpsolversBackend
 
 K, N, M, T = 6, 30, 4, 12
 FREE_LOWER = np.array([0.0, 0.0, -np.inf, -np.inf])
@@ -54,8 +54,7 @@ def test_warm_recruiter_equals_fresh_solves(crit):
         assert warm.objective == pytest.approx(fresh.objective, rel=1e-7, abs=1e-12)
         backend = backend or rec.backend
         assert rec.backend is backend  # one solver object for all frames
-    expected = (HighsBackend if rc.is_lp(crit) else
-                InteriorPointBackend if isinstance(crit, rc.Polynomial) else ProxsuiteBackend)
+    expected = HighsBackend if rc.is_lp(crit) else InteriorPointBackend
     assert isinstance(backend, expected)
 
 
