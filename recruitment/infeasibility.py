@@ -16,10 +16,10 @@ from typing import NamedTuple
 
 import highspy
 import numpy as np
-import scipy.sparse as sps
 
 from .exceptions import InfeasibleError, SolverError
 from .problem import Problem, ScaledProblem
+from .solvers import column_entries, pass_lp, stacked_csc
 
 __all__ = ["Phase1", "infeasible_error", "least_violation"]
 
@@ -39,23 +39,21 @@ def least_violation(sp: ScaledProblem) -> Phase1:
     n, m, k = p.n, p.m, p.k
     Bs = p.B * sp.s  # λ = s μ keeps the free columns O(1); rows stay in the caller's units
     ones = np.ones((k, 1))
-    M = np.vstack([np.hstack([p.A, Bs, -ones]), np.hstack([p.A, Bs, ones])])
-    csc = sps.csc_matrix(M)
-    lp = highspy.HighsLp()
-    lp.num_col_ = n + m + 1
-    lp.num_row_ = 2 * k
-    lp.col_cost_ = np.concatenate([np.zeros(n + m), [1.0]])
-    lp.col_lower_ = np.concatenate([p.lower, sp.free_lower, [0.0]])
-    lp.col_upper_ = np.concatenate([p.upper, sp.free_upper, [np.inf]])
-    lp.row_lower_ = np.concatenate([np.full(k, -np.inf), p.b])
-    lp.row_upper_ = np.concatenate([p.b, np.full(k, np.inf)])
-    lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-    lp.a_matrix_.start_ = csc.indptr.astype(np.int32)
-    lp.a_matrix_.index_ = csc.indices.astype(np.int32)
-    lp.a_matrix_.value_ = csc.data
+    AB = np.hstack([p.A, Bs])
+    # the column-wise arrays of [[A, Bs, -1], [A, Bs, 1]] without stacking the dense matrix
+    csc = stacked_csc(column_entries(np.hstack([AB, -ones])),
+                      column_entries(np.hstack([AB, ones])), k)
     h = highspy.Highs()
     h.setOptionValue("output_flag", False)
-    h.passModel(lp)
+    pass_lp(
+        h,
+        np.concatenate([np.zeros(n + m), [1.0]]),
+        np.concatenate([p.lower, sp.free_lower, [0.0]]),
+        np.concatenate([p.upper, sp.free_upper, [np.inf]]),
+        np.concatenate([np.full(k, -np.inf), p.b]),
+        np.concatenate([p.b, np.full(k, np.inf)]),
+        csc,
+    )
     h.run()
     if h.getModelStatus() != highspy.HighsModelStatus.kOptimal:
         raise SolverError(f"phase-1 LP failed: {h.modelStatusToString(h.getModelStatus())}")

@@ -15,8 +15,12 @@ Names accepted by ``solver=``:
     (vectorized ``changeCols*``/``changeRowsBounds``), a few changed matrix entries via
     ``changeCoeff``; when most of the matrix changed (a new frame) the matrix is re-passed with
     ``passModel`` and the previous simplex basis is restored with ``setBasis``, because one
-    ``changeCoeff`` per entry of a dense 100 × 500 block costs ~50 times more than that. QPs use
-    HiGHS's QP solver (diagonal Hessian via ``passHessian``). Default for LP-type criteria.
+    ``changeCoeff`` per entry of a dense 100 × 500 block costs ~50 times more than that. The
+    re-pass goes through highspy's array overload of ``passModel`` (numpy buffers, no
+    conversion to Python lists) with the column-wise arrays of the unchanged inequality block
+    ``G`` kept from the previous pass, so only the equality block ``E`` is scanned (measured on
+    a study min/max frame, 39 × 451 ``E`` and 416 × 451 ``G``: 2.6 -> 0.43 ms per pass). QPs use HiGHS's QP solver (diagonal Hessian via ``passHessian``). Default for
+    LP-type criteria.
 ``"<name>"`` for any installed qpsolvers backend other than the two above
     (``"clarabel"``, ``"daqp"``, ``"osqp"``, ``"proxqp"``, ``"scs"``, ...): a fresh
     :func:`qpsolvers.solve_problem` per subproblem, warm started from the previous primal
@@ -32,7 +36,7 @@ from __future__ import annotations
 import time
 import warnings
 from collections.abc import Mapping
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import highspy
 import numpy as np
@@ -231,6 +235,88 @@ _HIGHS_STATUS = {
 _CHANGE_COEFF_LIMIT = 2000
 
 
+class ColumnEntries(NamedTuple):
+    """The nonzeros of a dense matrix column by column (rows ascending in each column)."""
+
+    counts: np.ndarray  # (cols,) nonzeros per column
+    col: np.ndarray  # (nnz,) column of each entry
+    row: np.ndarray  # (nnz,) row of each entry
+    value: np.ndarray  # (nnz,)
+    rank: np.ndarray  # (nnz,) position of each entry within its column
+
+
+def column_entries(X: np.ndarray) -> ColumnEntries:
+    """Column-wise nonzeros of the dense ``X`` (exact zeros dropped, as scipy's CSC does)."""
+    XT = X.T
+    col, row = np.nonzero(XT)  # C order over Xᵀ: by column, rows ascending
+    counts = np.bincount(col, minlength=X.shape[1])
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])
+    rank = np.arange(col.size) - first[col]
+    return ColumnEntries(counts, col, row, XT[col, row], rank)
+
+
+def stacked_csc(
+    top: ColumnEntries, bottom: ColumnEntries, top_rows: int
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """HiGHS column-wise arrays ``(start, index, value)`` of ``[top; bottom]``.
+
+    The same arrays as ``scipy.sparse.csc_matrix(np.vstack([top, bottom]))`` (rows ascending
+    in each column), built from the two blocks' entries without stacking the dense matrix.
+    """
+    counts = top.counts + bottom.counts
+    start = np.zeros(counts.size + 1, dtype=np.int32)
+    np.cumsum(counts, out=start[1:])
+    nnz = int(start[-1])
+    index = np.empty(nnz, dtype=np.int32)
+    value = np.empty(nnz)
+    pos = start[top.col] + top.rank
+    index[pos] = top.row
+    value[pos] = top.value
+    pos = start[bottom.col] + top.counts[bottom.col] + bottom.rank
+    index[pos] = bottom.row + top_rows
+    value[pos] = bottom.value
+    return start, index, value
+
+
+def pass_lp(
+    h: highspy.Highs,
+    cost: np.ndarray,
+    lower: np.ndarray,
+    upper: np.ndarray,
+    row_lower: np.ndarray,
+    row_upper: np.ndarray,
+    csc: tuple[np.ndarray, np.ndarray, np.ndarray],
+) -> None:
+    """Pass a minimization LP (column-wise matrix ``csc = (start, index, value)``) to ``h``.
+
+    highspy's array overload of ``passModel``: the buffers are read directly, where assigning
+    numpy arrays to a :class:`highspy.HighsLp`'s fields converts them element by element
+    (measured with the CSC construction, module docstring: 2.6 -> 0.43 ms per pass).
+    """
+    start, index, value = csc
+    num_col, num_row = cost.size, row_lower.size
+    f64 = np.ascontiguousarray
+    h.passModel(
+        num_col,
+        num_row,
+        int(value.size),
+        int(highspy.MatrixFormat.kColwise.value),
+        int(highspy.ObjSense.kMinimize.value),
+        0.0,
+        f64(cost, dtype=float),
+        f64(lower, dtype=float),
+        f64(upper, dtype=float),
+        f64(row_lower, dtype=float),
+        f64(row_upper, dtype=float),
+        f64(start, dtype=np.int32),
+        f64(index, dtype=np.int32),
+        f64(value, dtype=float),
+        # all continuous (a null pointer cannot be passed; an empty buffer would be read
+        # num_col entries deep)
+        np.zeros(num_col, dtype=np.int32),
+    )
+
+
 class HighsBackend:
     """Persistent HiGHS model (simplex for LPs, HiGHS QP solver for diagonal-Hessian QPs).
 
@@ -269,7 +355,11 @@ class HighsBackend:
             self._h.setOptionValue(key, value)
         self._primal_tol = float(opts["primal_feasibility_tolerance"])
         self._dims: tuple[int, int] | None = None
-        self._M: np.ndarray | None = None
+        # the matrix HiGHS holds, as its two blocks (E: equalities, G: inequality rows), and
+        # G's column-wise entries (reused while G stays the same)
+        self._E: np.ndarray | None = None
+        self._G: np.ndarray | None = None
+        self._G_entries: ColumnEntries | None = None
         self._vec: dict[str, np.ndarray] = {}
         self._hess: np.ndarray | None = None
         self._matrix_id: int | None = None
@@ -289,21 +379,11 @@ class HighsBackend:
         if basis is not None and self._dims is not None:
             self._h.setBasis(basis)
 
-    def _pass_model(self, M: np.ndarray, qp: StandardQP, rl: np.ndarray, ru: np.ndarray) -> None:
-        csc = sps.csc_matrix(M)
-        lp = highspy.HighsLp()
-        lp.num_col_ = M.shape[1]
-        lp.num_row_ = M.shape[0]
-        lp.col_cost_ = qp.g
-        lp.col_lower_ = qp.l
-        lp.col_upper_ = qp.u
-        lp.row_lower_ = rl
-        lp.row_upper_ = ru
-        lp.a_matrix_.format_ = highspy.MatrixFormat.kColwise
-        lp.a_matrix_.start_ = csc.indptr.astype(np.int32)
-        lp.a_matrix_.index_ = csc.indices.astype(np.int32)
-        lp.a_matrix_.value_ = csc.data
-        self._h.passModel(lp)
+    def _pass_model(self, qp: StandardQP, rl: np.ndarray, ru: np.ndarray) -> None:
+        if self._G_entries is None:
+            self._G_entries = column_entries(qp.G)
+        csc = stacked_csc(column_entries(qp.E), self._G_entries, qp.n_eq)
+        pass_lp(self._h, qp.g, qp.l, qp.u, rl, ru, csc)
         self._hess = None
         self.matrix_passes += 1
 
@@ -333,25 +413,40 @@ class HighsBackend:
             qp.matrix_id is not None and qp.matrix_id == self._matrix_id and self._dims == shape
         )
         self._matrix_id = qp.matrix_id
-        M = self._M if same_matrices else (np.vstack([qp.E, qp.G]) if qp.n_in else qp.E)
+        n_rows = shape[0]
         rl = np.concatenate([qp.e, qp.gl])
         ru = np.concatenate([qp.e, qp.gu])
         h = self._h
-        if self._dims != shape or self._M is None:
-            self._pass_model(M, qp, rl, ru)
+        if self._dims != shape or self._E is None or self._G is None:
+            self._G, self._G_entries = qp.G.copy(), None
+            self._pass_model(qp, rl, ru)
         else:
-            diff = self._M != M if not same_matrices else None
-            count = int(np.count_nonzero(diff)) if diff is not None else 0
+            diff_E = diff_G = None
+            count = 0
+            if not same_matrices:
+                diff_E = self._E != qp.E
+                count = int(np.count_nonzero(diff_E))
+                # G (the min/max rows w_i a_i - β ≤ 0) is usually the same from frame to frame
+                diff_G = self._G != qp.G
+                count_G = int(np.count_nonzero(diff_G))
+                if count_G:
+                    count += count_G
+                    self._G, self._G_entries = qp.G.copy(), None
+                else:
+                    diff_G = None
             if count > _CHANGE_COEFF_LIMIT:
                 basis = h.getBasis()
                 valid = basis.valid
-                self._pass_model(M, qp, rl, ru)
+                self._pass_model(qp, rl, ru)
                 if valid:
                     h.setBasis(basis)
             else:
                 if count:
-                    for i, j in zip(*np.nonzero(diff), strict=True):
-                        h.changeCoeff(int(i), int(j), float(M[i, j]))
+                    for i, j in zip(*np.nonzero(diff_E), strict=True):
+                        h.changeCoeff(int(i), int(j), float(qp.E[i, j]))
+                    if diff_G is not None:
+                        for i, j in zip(*np.nonzero(diff_G), strict=True):
+                            h.changeCoeff(int(qp.n_eq + i), int(j), float(qp.G[i, j]))
                     self.coeff_changes += count
                 for key, value, setter in (
                     ("g", qp.g, "cost"),
@@ -370,11 +465,11 @@ class HighsBackend:
                         idx = np.arange(qp.nz, dtype=np.int32)
                         h.changeColsBounds(qp.nz, idx, qp.l, qp.u)
                     else:
-                        idx = np.arange(M.shape[0], dtype=np.int32)
-                        h.changeRowsBounds(M.shape[0], idx, rl, ru)
+                        idx = np.arange(n_rows, dtype=np.int32)
+                        h.changeRowsBounds(n_rows, idx, rl, ru)
         self._dims = shape
         if not same_matrices:
-            self._M = M.copy()
+            self._E = qp.E.copy()
         self._vec = {"g": qp.g.copy(), "l": qp.l.copy(), "u": qp.u.copy(), "rl": rl, "ru": ru}
         if np.any(qp.h) or self._hess is not None:
             if self._hess is None or not np.array_equal(self._hess, qp.h):
@@ -416,8 +511,8 @@ class HighsBackend:
             status = "error" if status == "optimal" else status
         row_dual = np.array(sol.row_dual, dtype=float)
         col_dual = np.array(sol.col_dual, dtype=float)
-        if row_dual.shape != (M.shape[0],):
-            row_dual = np.zeros(M.shape[0])
+        if row_dual.shape != (n_rows,):
+            row_dual = np.zeros(n_rows)
         if col_dual.shape != (qp.nz,):
             col_dual = np.zeros(qp.nz)
         # HiGHS: c + Qx - Mᵀ row_dual - col_dual = 0; ours: h∘z + g + Mᵀ y + ν = 0.
