@@ -19,8 +19,8 @@ Names accepted by ``solver=``:
     re-pass goes through highspy's array overload of ``passModel`` (numpy buffers, no
     conversion to Python lists) with the column-wise arrays of the unchanged inequality block
     ``G`` kept from the previous pass, so only the equality block ``E`` is scanned (measured on
-    a study min/max frame, 39 × 451 ``E`` and 416 × 451 ``G``: 2.6 -> 0.43 ms per pass). QPs use HiGHS's QP solver (diagonal Hessian via ``passHessian``). Default for
-    LP-type criteria.
+    a study min/max frame, 39 × 451 ``E`` and 416 × 451 ``G``: 2.6 -> 0.43 ms per pass). QPs
+    use HiGHS's QP solver (diagonal Hessian via ``passHessian``). Default for LP-type criteria.
 ``"<name>"`` for any installed qpsolvers backend other than the two above
     (``"clarabel"``, ``"daqp"``, ``"osqp"``, ``"proxqp"``, ``"scs"``, ...): a fresh
     :func:`qpsolvers.solve_problem` per subproblem, warm started from the previous primal
