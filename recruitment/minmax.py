@@ -51,6 +51,15 @@ from the previous basis. At a new frame the changed coefficients are changed in 
 matrix re-passed when most of it changed) and the basis of the previous frame's first level is
 restored.
 
+Continuation (default ``method``): level 1 by LP, the rest by :func:`_continuation`. Its final
+point is tried first with the values the level certificates hold at a bound put exactly on it
+(:func:`_snap`; the continuation never snaps, and offsets of 1e-10 times multipliers of 1e3
+failed the certificate), accepted only with the equations to round-off and the certificate to
+1e-8, then as found. Without costly free variables a refused continuation is tried again from
+the vertices of up to ``_RETRIES`` further LP levels (the LP levels before it are then checked
+at the final point as well); measured on the three study cycles: 12 of 17 such frames solved
+so, ~2.5 ms per LP level saved on ~35 levels each.
+
 MinMaxAux (``aux = ε > 0``): ``min β + (ε/2) Σ w_i a_i² + Σ c λ²  s.t.  w_i a_i ≤ β`` -- one QP.
 """
 
@@ -87,7 +96,15 @@ _CONTINUATION_KKT = 1e-6
 # The same for a run that ignored a row in place of a singular pivot (``OK_IGNORED``): its
 # levels can be off by the ignored drift (~1e-8), so only a certified result is kept.
 _IGNORED_KKT = 1e-8
+# After a refusal the continuation is tried again from the vertices of up to this many further
+# LP levels (each try ~7 ms, against ~2.5 ms per LP level and ~35 levels per frame).
+_RETRIES = 3
 _DUAL_CERTIFICATE = 1e-7  # multiplier above which a tight row is certainly tight in every optimum
+# Final point of the continuation (_snap): a value within _SNAP [activation or scaled units]
+# of a bound that a level certificate holds it at with a multiplier above _PIN_MULTIPLIER is
+# put on that bound (the certificate check then decides, as for any final point).
+_SNAP = 1e-8
+_PIN_MULTIPLIER = 1e-9
 
 
 @dataclass
@@ -100,6 +117,8 @@ class MinMaxState:
     lp_bases: list[tuple[np.ndarray, Any]] = field(default_factory=list)
     reused_bases: int = 0  # statistics: LPs started from the previous frame's basis
     continuation_fallbacks: int = 0  # statistics: frames the continuation handed back to LPs
+    #: statistics: of those, frames a later attempt (from a later LP level) then solved
+    continuation_retries: int = 0
     #: statistics: why it handed them back (kernel return code or the check that refused)
     fallback_reasons: dict[str, int] = field(default_factory=dict)
 
@@ -227,6 +246,7 @@ def solve_minmax_strict(
         return res
 
     previous = state.lp_bases if use_basis else []
+    attempts = 0
     bases: list[tuple[np.ndarray, Any]] = []
     while not determined.all():
         R = ~determined
@@ -258,14 +278,23 @@ def solve_minmax_strict(
             bases.append((before, basis))
             if not betas:
                 state.level1_basis = basis
-        if not betas and method == "continuation":
+        if method == "continuation" and attempts <= (0 if mc else _RETRIES) and band == 0.0:
+            # The first attempt from level 1's vertex; after a refusal, again from the next
+            # levels' vertices (the LP levels so far are then checked at the final point too).
+            # Not with costly free variables: on a study reserve frame a retry's free cost was
+            # the first level's optimum to 1e-9 but 3.5e-4 of 97 (penalty × N·m) below the
+            # LP levels' (activations 1.3e-8 apart), beyond the tests' agreement with them.
+            attempts += 1
             out = _continuation(sp, qp, backend, res, determined, undetermined, solver_iters,
-                                tol, state)
+                                tol, state, snapshots, betas, lps)
             if out is not None:
                 state.lp_count.append(lps)
                 state.lp_bases = bases
+                if attempts > 1:
+                    state.continuation_retries += 1
                 return out
-            state.continuation_fallbacks += 1
+            if attempts == 1:
+                state.continuation_fallbacks += 1
         z = res.z
         beta = float(z[ib]) + 0.0  # + 0.0: no "-0.0" levels
         snapshots.append((_copy_qp(qp), res, beta))
@@ -358,8 +387,16 @@ def _continuation(
     solver_iters: int,
     tol: float,
     state: MinMaxState,
+    snapshots: list[tuple[StandardQP, Any, float]] | None = None,
+    lp_betas: list[float] | None = None,
+    lps: int = 1,
 ) -> Outcome | None:
-    """All levels after the first LP's vertex by :func:`minmax_continuation`; None if it fails.
+    """All levels after an LP's vertex by :func:`minmax_continuation`; None if it fails.
+
+    Called with the first LP's vertex, or after a refusal with a later LP level's
+    (``snapshots``: the LP levels before it, ``lp_betas`` their β*, ``lps`` LPs so far): the
+    LP levels' KKT conditions are then also checked at the final point (:func:`_level_kkt`)
+    and their β* lead the levels.
 
     The continuation decides the levels and who is fixed where; the activations are then
     set exactly (``β_e / w_i``, lower bounds at the last level) and the continuation's free
@@ -439,17 +476,49 @@ def _continuation(
     lvl = fixed_at[by_level]
     a[by_level] = np.where(cert_c[lvl] != 0.0, levels[lvl] / w[by_level], lo0[:n][by_level])
     a = np.clip(a, p.lower, p.upper)
-    y = x[n:].copy()
     iters = solver_iters + int(pivots)
-    if y.size:
-        y = _refine(M[:, n:], b - M[:, :n] @ a, y, lo0[n:], up0[n:])
-    xe = np.concatenate([a, y])
-    certificate_residuals(M, b, xe, lo0, up0, w, levels, fixed_at, cert_rho, cert_c, n_cert, kkt)
+    pin_lo, pin_up = _pinned(M, n, fixed_at, cert_rho, cert_c, n_cert)
+
+    def candidates(a: np.ndarray, y: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
+        """Final points ``(x, kkt)`` from ``(a, y)``, free variables refined (:func:`_refine`):
+        snapped to the bounds the certificates hold (:func:`_snap`), only the activations
+        snapped (the free variables then keep more freedom to meet the equations), as
+        they are."""
+        out = []
+        for snap in ("all", "elements", "none") if not mc else ("none",):
+            aa, yy, frozen = _snap(a, y, lo0, up0, pin_lo, pin_up, snap == "all") \
+                if snap != "none" else (a, y, np.zeros(y.size, dtype=bool))
+            if yy.size:
+                yy = _refine(M[:, n:], b - M[:, :n] @ aa, yy, lo0[n:], up0[n:], frozen)
+            xe = np.concatenate([aa, yy])
+            kk = np.zeros(4)
+            certificate_residuals(M, b, xe, lo0, up0, w, levels, fixed_at, cert_rho, cert_c,
+                                  n_cert, kk)
+            out.append((xe, kk))
+        return out
+
+    def exact(kk: np.ndarray) -> bool:  # equations and bounds to round-off, certified
+        return kk[1] <= 1e-10 and kk[2] <= 1e-10 and kk[3] <= kkt_max
+
+    def accepted(kk: np.ndarray) -> bool:
+        return kk[1] <= 1e-7 and kk[2] <= 1e-7 and kk[3] <= kkt_max
+
+    def first(cands: list[tuple[np.ndarray, np.ndarray]], rule: Any) -> list[Any]:
+        # a snapped point only if it meets the equations and bounds to round-off and its
+        # certificate holds to _IGNORED_KKT (the Recruiter's "optimal"); the point as it is
+        # by the rule of the path (that without the snapping)
+        ok = [c for c in cands[:-1] if exact(c[1]) and c[1][3] <= _IGNORED_KKT] + [
+            c for c in cands[-1:] if rule(c[1])]
+        return ok[:1]
+
     # The continuation's own free variables, corrected to the exact activations, are
     # usually enough; otherwise (equations off by more than round-off) a final LP, as on the
     # LP path, picks them for the exact activations.
-    need_lp = m and (kkt[1] > 1e-10 or kkt[2] > 1e-10 or kkt[3] > kkt_max)
-    if need_lp:
+    good = first(candidates(a, x[n:].copy()), exact if m else accepted)
+    need_lp = bool(m) and not good
+    if good:
+        xe, kkt[:] = good[0]
+    elif need_lp:
         saved = (qp.g.copy(), qp.l.copy(), qp.u.copy(), qp.gu.copy())
         qp.g[ib] = 0.0
         qp.l[ib], qp.u[ib] = 0.0, 0.0
@@ -474,20 +543,27 @@ def _continuation(
             mu_c = y[costly]
             y = np.concatenate([y, np.maximum(-mu_c, 0.0)])
             y[costly] = np.maximum(mu_c, 0.0)
-        y = _refine(M[:, n:], b - M[:, :n] @ a, y, lo0[n:], up0[n:])
-        xe = np.concatenate([a, y])
-        certificate_residuals(M, b, xe, lo0, up0, w, levels, fixed_at, cert_rho, cert_c,
-                              n_cert, kkt)
-    if kkt[1] > 1e-7 or kkt[2] > 1e-7 or kkt[3] > kkt_max:
+        good = first(candidates(a, y), accepted)
+        if good:
+            xe, kkt[:] = good[0]
+    if not good:
         if need_lp:
             qp.g[:], qp.l[:], qp.u[:], qp.gu[:] = saved
         return refuse("certificate" + (" after final LP" if need_lp else "")
                       + (" (row ignored)" if status == OK_IGNORED else ""))
+    a, y = xe[:n], xe[n:]
     mu = y[:m].copy()
     if mc:
         mu[costly] -= y[m:]
+    if snapshots:
+        lp_kkt = np.array(_level_kkt(snapshots, a, mu, costly))
+        if lp_kkt[1] > 1e-7 or lp_kkt[2] > 1e-7 or lp_kkt[3] > kkt_max:
+            if need_lp:
+                qp.g[:], qp.l[:], qp.u[:], qp.gu[:] = saved
+            return refuse("certificate of the LP levels")
+        kkt = np.maximum(kkt, lp_kkt)
     distinct: list[float] = []
-    for beta in levels[:n_cert]:  # zero-step certificates at the same β are one level
+    for beta in [*(lp_betas or []), *levels[:n_cert]]:  # zero-step certificates: one level
         beta = float(beta) + 0.0
         if not distinct or abs(beta - distinct[-1]) > 1e-7:
             distinct.append(beta)
@@ -501,7 +577,7 @@ def _continuation(
         a,
         mu,
         "optimal",
-        1 + int(n_cert),
+        lps + int(n_cert),
         iters,
         KKTResiduals(*(float(v) for v in kkt)),
         tuple(distinct),
@@ -511,12 +587,16 @@ def _continuation(
 
 
 def _refine(
-    B: np.ndarray, r0: np.ndarray, y: np.ndarray, lo: np.ndarray, up: np.ndarray
+    B: np.ndarray, r0: np.ndarray, y: np.ndarray, lo: np.ndarray, up: np.ndarray,
+    frozen: np.ndarray | None = None,
 ) -> np.ndarray:
     """One least-squares correction of ``y`` in ``B y = r0`` on the entries strictly inside
-    ``[lo, up]``; kept only if it stays within the bounds and reduces the residual (∞-norm)."""
+    ``[lo, up]`` (and not ``frozen``); kept only if it stays within the bounds and reduces the
+    residual (∞-norm)."""
     r = r0 - B @ y
     inside = (y > lo + 1e-12) & (y < up - 1e-12)
+    if frozen is not None:
+        inside &= ~frozen
     if not inside.any() or not np.any(r):
         return y
     delta, *_ = np.linalg.lstsq(B[:, inside], r, rcond=None)
@@ -525,6 +605,58 @@ def _refine(
     ok = np.all(new >= lo) and np.all(new <= up)
     r_new = r0 - B @ new
     return new if ok and np.max(np.abs(r_new)) < np.max(np.abs(r)) else y
+
+
+def _pinned(
+    M: np.ndarray, n: int, fixed_at: np.ndarray, cert_rho: np.ndarray, cert_c: np.ndarray,
+    n_cert: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Columns some level certificate holds at their lower / upper bound (multiplier beyond
+    ``_PIN_MULTIPLIER``), by the multipliers :func:`certificate_residuals` checks.
+
+    By complementary slackness such a column sits at that bound in every optimum of the
+    level, hence in the lexicographic optimum. Elements already fixed at or before a level
+    are free there; an element's positive multiplier is its moving bound ``β / w``, not a
+    constant bound, and does not pin it.
+    """
+    nx = M.shape[1]
+    if n_cert == 0:
+        return np.zeros(nx, dtype=bool), np.zeros(nx, dtype=bool)
+    c = cert_c[:n_cert]
+    nu = -c[:, None] * (cert_rho[:n_cert] @ M)
+    lvl = np.arange(n_cert)[:, None]
+    nu[:, :n][(fixed_at[None, :] >= 0) & (fixed_at[None, :] <= lvl)] = 0.0
+    pin_lo = np.any(nu < -_PIN_MULTIPLIER, axis=0)
+    pin_up = np.any(nu > _PIN_MULTIPLIER, axis=0)
+    pin_up[:n] = False
+    return pin_lo, pin_up
+
+
+def _snap(
+    a: np.ndarray, y: np.ndarray, lo: np.ndarray, up: np.ndarray, pin_lo: np.ndarray,
+    pin_up: np.ndarray, free: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(a, y)`` with the pinned entries within ``_SNAP`` of their bound put on it.
+
+    Why: the continuation moves values along their rates and never snaps them, so an
+    element fixed at a round-off level (β ~1e-10 above the floor) or a contact force left
+    1e-11 above zero keeps that offset; times multipliers of 1e2-1e4 this alone exceeded the
+    certificate's complementarity tolerance on a third of the frames handed back to LP
+    levels. ``free``: snap the free variables too, not only the activations. Returns the
+    snapped ``a``, ``y`` and the mask of snapped free variables (kept out of the
+    least-squares correction)."""
+    n = a.size
+    a, y = a.copy(), y.copy()
+    el = pin_lo[:n] & (a > lo[:n]) & (a - lo[:n] <= _SNAP)
+    a[el] = lo[:n][el]
+    if not free:
+        return a, y, np.zeros(y.size, dtype=bool)
+    ly, uy = lo[n:], up[n:]
+    at_lo = pin_lo[n:] & (np.abs(y - ly) <= _SNAP)
+    at_up = pin_up[n:] & (np.abs(y - uy) <= _SNAP) & ~at_lo
+    y[at_lo] = ly[at_lo]
+    y[at_up] = uy[at_up]
+    return a, y, at_lo | at_up
 
 
 def _refine_free(sp: ScaledProblem, a: np.ndarray, mu: np.ndarray) -> np.ndarray:

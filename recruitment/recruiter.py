@@ -130,6 +130,7 @@ class Recruiter:
         self._minmax = MinMaxState(lp_count=self._minmax.lp_count,
                                    reused_bases=self._minmax.reused_bases,
                                    continuation_fallbacks=self._minmax.continuation_fallbacks,
+                                   continuation_retries=self._minmax.continuation_retries,
                                    fallback_reasons=self._minmax.fallback_reasons)
         if self._backend is not None:
             self._backend.reset()
