@@ -66,10 +66,11 @@ MinMaxAux (``aux = ε > 0``): ``min β + (ε/2) Σ w_i a_i² + Σ c λ²  s.t.  
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sps
 
 from .kkt import KKTResiduals, kkt_residuals
 from .polish import polish
@@ -259,7 +260,24 @@ def solve_minmax_strict(
         elif use_basis and not betas and state.level1_basis is not None:
             backend.set_basis(state.level1_basis)  # type: ignore[attr-defined]
         before = determined.copy()
-        res = run()
+        # Later levels start from the previous level's optimal vertex with only bounds changed
+        # (fixed elements, relaxed rows): still primal feasible, so the primal simplex
+        # (measured: 25 instead of 61 iterations, 1.8 instead of 2.5 ms per LP); not while the
+        # continuation may still be tried from the vertex (it was refused more often from
+        # the primal simplex's vertices).
+        # (method "lp", the reference the continuation is tested against, stays as it was)
+        # Not with costly free variables either: on a study reserve frame the free cost of
+        # the result then moved by 2.6e-4 of 97 (penalty × N·m), beyond the tests' agreement
+        # with the reference (the LP levels' cost is that sensitive to their tolerances).
+        primal = use_basis and betas and method == "continuation" and not mc and (
+            attempts > _RETRIES)
+        if primal:
+            backend.set_option("simplex_strategy", 4)  # type: ignore[attr-defined]
+        try:
+            res = run()
+        finally:
+            if primal:
+                backend.set_option("simplex_strategy", 1)  # type: ignore[attr-defined]
         while res.status != "optimal" and betas and band < _MAX_BAND:
             # The values fixed so far satisfy the equations only to the LP tolerance; deep in
             # the iteration (tens of levels, hundreds of fixed activations) the rest can become
@@ -477,14 +495,16 @@ def _continuation(
     a[by_level] = np.where(cert_c[lvl] != 0.0, levels[lvl] / w[by_level], lo0[:n][by_level])
     a = np.clip(a, p.lower, p.upper)
     iters = solver_iters + int(pivots)
-    pin_lo, pin_up = _pinned(M, n, fixed_at, cert_rho, cert_c, n_cert)
+    pin_lo, pin_up = _pinned(M, n, fixed_at, cert_rho, cert_c, n_cert) if not mc else (
+        None, None)
 
-    def candidates(a: np.ndarray, y: np.ndarray) -> list[tuple[np.ndarray, np.ndarray]]:
-        """Final points ``(x, kkt)`` from ``(a, y)``, free variables refined (:func:`_refine`):
-        snapped to the bounds the certificates hold (:func:`_snap`), only the activations
-        snapped (the free variables then keep more freedom to meet the equations), as
-        they are."""
-        out = []
+    def candidates(a: np.ndarray, y: np.ndarray) -> Any:
+        """Final points ``(x, kkt, snapped)`` from ``(a, y)``, lazily, free variables refined
+        (:func:`_refine`): snapped to the bounds the certificates hold (:func:`_snap`), only
+        the activations snapped (the free variables then keep more freedom to meet the
+        equations), as they are. Not snapped with costly free variables (their split
+        continuation's results are compared with the LP levels' free cost, which that
+        moves)."""
         for snap in ("all", "elements", "none") if not mc else ("none",):
             aa, yy, frozen = _snap(a, y, lo0, up0, pin_lo, pin_up, snap == "all") \
                 if snap != "none" else (a, y, np.zeros(y.size, dtype=bool))
@@ -494,8 +514,7 @@ def _continuation(
             kk = np.zeros(4)
             certificate_residuals(M, b, xe, lo0, up0, w, levels, fixed_at, cert_rho, cert_c,
                                   n_cert, kk)
-            out.append((xe, kk))
-        return out
+            yield xe, kk, snap != "none"
 
     def exact(kk: np.ndarray) -> bool:  # equations and bounds to round-off, certified
         return kk[1] <= 1e-10 and kk[2] <= 1e-10 and kk[3] <= kkt_max
@@ -503,13 +522,14 @@ def _continuation(
     def accepted(kk: np.ndarray) -> bool:
         return kk[1] <= 1e-7 and kk[2] <= 1e-7 and kk[3] <= kkt_max
 
-    def first(cands: list[tuple[np.ndarray, np.ndarray]], rule: Any) -> list[Any]:
+    def first(cands: Any, rule: Any) -> list[Any]:
         # a snapped point only if it meets the equations and bounds to round-off and its
         # certificate holds to _IGNORED_KKT (the Recruiter's "optimal"); the point as it is
         # by the rule of the path (that without the snapping)
-        ok = [c for c in cands[:-1] if exact(c[1]) and c[1][3] <= _IGNORED_KKT] + [
-            c for c in cands[-1:] if rule(c[1])]
-        return ok[:1]
+        for xe, kk, snapped in cands:
+            if (exact(kk) and kk[3] <= _IGNORED_KKT) if snapped else rule(kk):
+                return [(xe, kk)]
+        return []
 
     # The continuation's own free variables, corrected to the exact activations, are
     # usually enough; otherwise (equations off by more than round-off) a final LP, as on the
@@ -682,9 +702,15 @@ def _level_kkt(
     mu: np.ndarray,
     costly: np.ndarray,
 ) -> KKTResiduals:
+    """Elementwise maximum of the LP levels' KKT residuals at the final point.
+
+    The levels share one ``G`` (two or three nonzeros per row); it is used as a sparse
+    matrix here (measured ~0.15 ms per level with the dense one, ~35 levels per frame).
+    """
     worst = np.zeros(4)
+    G = sps.csr_matrix(snapshots[0][0].G) if snapshots else None
     for qp, res, beta in snapshots:
         z = np.concatenate([a, mu, [beta], np.abs(mu[costly])])
-        r = kkt_residuals(qp, z, res.y, res.y_in, res.nu)
+        r = kkt_residuals(replace(qp, G=G), z, res.y, res.y_in, res.nu)
         worst = np.maximum(worst, np.array(r))
     return KKTResiduals(*(float(v) for v in worst))

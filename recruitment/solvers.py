@@ -375,6 +375,10 @@ class HighsBackend:
     def get_basis(self) -> Any:
         return self._h.getBasis()
 
+    def set_option(self, key: str, value: Any) -> None:
+        """Set one HiGHS option on the persistent model (e.g. the simplex strategy)."""
+        self._h.setOptionValue(key, value)
+
     def set_basis(self, basis: Any) -> None:
         if basis is not None and self._dims is not None:
             self._h.setBasis(basis)
