@@ -565,6 +565,20 @@ def certificate_residuals(M, b, x, lo, up, w, levels, fixed_at, cert_rho, cert_c
     ``π_j > 0`` must be at ``β_e / w_j``). Elements fixed at earlier levels are free to have
     any bound multiplier.
     """
+    alpha = np.zeros((n_cert, M.shape[1]))
+    for e in range(n_cert):
+        if cert_c[e] != 0.0:
+            alpha[e] = cert_rho[e] @ M
+    certificate_residuals_alpha(alpha, M, b, x, lo, up, w, levels, fixed_at, cert_c, n_cert,
+                                kkt)
+
+
+@njit(cache=True)
+def certificate_residuals_alpha(alpha, M, b, x, lo, up, w, levels, fixed_at, cert_c, n_cert,
+                                kkt):
+    """:func:`certificate_residuals` with the certificates' tableau rows ``alpha[e] = ρ_e M``
+    given, (n_cert, nx): the caller evaluating several points of one frame computes them
+    once."""
     k, nx = M.shape
     n = w.size
     kkt[1] = np.max(np.abs(M @ x - b)) if k else 0.0
@@ -578,7 +592,7 @@ def certificate_residuals(M, b, x, lo, up, w, levels, fixed_at, cert_rho, cert_c
         c = cert_c[e]
         if c == 0.0:
             continue
-        alpha_e = cert_rho[e] @ M
+        alpha_e = alpha[e]
         for j in range(nx):
             if j < n and fixed_at[j] >= 0 and fixed_at[j] <= e:
                 if fixed_at[j] == e:

@@ -435,7 +435,7 @@ def _continuation(
     ``μ⁺ = max(μ, 0)``, ``μ⁻ = max(−μ, 0)`` of the first LP's point, on which the equation
     holds exactly.
     """
-    from ._homotopy import OK, OK_IGNORED, certificate_residuals, minmax_continuation
+    from ._homotopy import OK, OK_IGNORED, certificate_residuals_alpha, minmax_continuation
 
     p = sp.original
     n, m, k = p.n, p.m, p.k
@@ -495,8 +495,9 @@ def _continuation(
     a[by_level] = np.where(cert_c[lvl] != 0.0, levels[lvl] / w[by_level], lo0[:n][by_level])
     a = np.clip(a, p.lower, p.upper)
     iters = solver_iters + int(pivots)
-    pin_lo, pin_up = _pinned(M, n, fixed_at, cert_rho, cert_c, n_cert) if not mc else (
-        None, None)
+    # the certificates' tableau rows, once for every candidate point below
+    alpha = cert_rho[:n_cert] @ M if n_cert else np.zeros((0, M.shape[1]))
+    pin_lo, pin_up = _pinned(alpha, n, fixed_at, cert_c, n_cert) if not mc else (None, None)
 
     def candidates(a: np.ndarray, y: np.ndarray) -> Any:
         """Final points ``(x, kkt, snapped)`` from ``(a, y)``, lazily, free variables refined
@@ -512,8 +513,8 @@ def _continuation(
                 yy = _refine(M[:, n:], b - M[:, :n] @ aa, yy, lo0[n:], up0[n:], frozen)
             xe = np.concatenate([aa, yy])
             kk = np.zeros(4)
-            certificate_residuals(M, b, xe, lo0, up0, w, levels, fixed_at, cert_rho, cert_c,
-                                  n_cert, kk)
+            certificate_residuals_alpha(alpha, M, b, xe, lo0, up0, w, levels, fixed_at,
+                                        cert_c, n_cert, kk)
             yield xe, kk, snap != "none"
 
     def exact(kk: np.ndarray) -> bool:  # equations and bounds to round-off, certified
@@ -628,22 +629,22 @@ def _refine(
 
 
 def _pinned(
-    M: np.ndarray, n: int, fixed_at: np.ndarray, cert_rho: np.ndarray, cert_c: np.ndarray,
-    n_cert: int,
+    alpha: np.ndarray, n: int, fixed_at: np.ndarray, cert_c: np.ndarray, n_cert: int,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Columns some level certificate holds at their lower / upper bound (multiplier beyond
-    ``_PIN_MULTIPLIER``), by the multipliers :func:`certificate_residuals` checks.
+    ``_PIN_MULTIPLIER``), by the multipliers :func:`certificate_residuals` checks
+    (``alpha``: the certificates' tableau rows ``ρ_e M``, (n_cert, nx)).
 
     By complementary slackness such a column sits at that bound in every optimum of the
     level, hence in the lexicographic optimum. Elements already fixed at or before a level
     are free there; an element's positive multiplier is its moving bound ``β / w``, not a
     constant bound, and does not pin it.
     """
-    nx = M.shape[1]
+    nx = alpha.shape[1]
     if n_cert == 0:
         return np.zeros(nx, dtype=bool), np.zeros(nx, dtype=bool)
     c = cert_c[:n_cert]
-    nu = -c[:, None] * (cert_rho[:n_cert] @ M)
+    nu = -c[:, None] * alpha
     lvl = np.arange(n_cert)[:, None]
     nu[:, :n][(fixed_at[None, :] >= 0) & (fixed_at[None, :] <= lvl)] = 0.0
     pin_lo = np.any(nu < -_PIN_MULTIPLIER, axis=0)

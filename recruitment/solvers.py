@@ -466,8 +466,15 @@ class HighsBackend:
                         idx = np.arange(qp.nz, dtype=np.int32)
                         h.changeColsCost(qp.nz, idx, qp.g)
                     elif setter == "cols":
-                        idx = np.arange(qp.nz, dtype=np.int32)
-                        h.changeColsBounds(qp.nz, idx, qp.l, qp.u)
+                        # only the columns whose bounds changed (a level fixes a few
+                        # elements; ~0.15 ms per call for all 450 columns)
+                        ol, ou = self._vec.get("l"), self._vec.get("u")
+                        if ol is None or ol.shape != qp.l.shape or ou is None:
+                            idx = np.arange(qp.nz, dtype=np.int32)
+                        else:
+                            idx = np.flatnonzero((ol != qp.l) | (ou != qp.u)).astype(np.int32)
+                        if idx.size:
+                            h.changeColsBounds(int(idx.size), idx, qp.l[idx], qp.u[idx])
                     else:
                         idx = np.arange(n_rows, dtype=np.int32)
                         h.changeRowsBounds(n_rows, idx, rl, ru)
