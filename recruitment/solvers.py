@@ -475,9 +475,14 @@ class HighsBackend:
                             idx = np.flatnonzero((ol != qp.l) | (ou != qp.u)).astype(np.int32)
                         if idx.size:
                             h.changeColsBounds(int(idx.size), idx, qp.l[idx], qp.u[idx])
-                    else:
-                        idx = np.arange(n_rows, dtype=np.int32)
-                        h.changeRowsBounds(n_rows, idx, rl, ru)
+                    else:  # likewise only the rows whose bounds changed
+                        ol, ou = self._vec.get("rl"), self._vec.get("ru")
+                        if ol is None or ol.shape != rl.shape or ou is None:
+                            idx = np.arange(n_rows, dtype=np.int32)
+                        else:
+                            idx = np.flatnonzero((ol != rl) | (ou != ru)).astype(np.int32)
+                        if idx.size:
+                            h.changeRowsBounds(int(idx.size), idx, rl[idx], ru[idx])
         self._dims = shape
         if not same_matrices:
             self._E = qp.E.copy()
