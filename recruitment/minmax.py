@@ -120,6 +120,10 @@ class MinMaxState:
     continuation_fallbacks: int = 0  # statistics: frames the continuation handed back to LPs
     #: statistics: of those, frames a later attempt (from a later LP level) then solved
     continuation_retries: int = 0
+    #: False: a first-level LP the simplex finds infeasible is reported so without HiGHS's
+    #: interior-point confirmation (~12 ms): the Recruiter's phase-1 LP decides, and a frame
+    #: it finds feasible is solved again cold with this set (Recruiter.solve)
+    confirm_level1: bool = False
     #: statistics: why it handed them back (kernel return code or the check that refused)
     fallback_reasons: dict[str, int] = field(default_factory=dict)
 
@@ -260,6 +264,8 @@ def solve_minmax_strict(
         elif use_basis and not betas and state.level1_basis is not None:
             backend.set_basis(state.level1_basis)  # type: ignore[attr-defined]
         before = determined.copy()
+        if use_basis and not betas and not state.confirm_level1:
+            backend.confirm_infeasible = False  # type: ignore[attr-defined]
         # Later levels start from the previous level's optimal vertex with only bounds changed
         # (fixed elements, relaxed rows): still primal feasible, so the primal simplex
         # (measured: 25 instead of 61 iterations, 1.8 instead of 2.5 ms per LP); not while the
@@ -278,6 +284,8 @@ def solve_minmax_strict(
         finally:
             if primal:
                 backend.set_option("simplex_strategy", 1)  # type: ignore[attr-defined]
+            if use_basis:
+                backend.confirm_infeasible = True  # type: ignore[attr-defined]
         while res.status != "optimal" and betas and band < _MAX_BAND:
             # The values fixed so far satisfy the equations only to the LP tolerance; deep in
             # the iteration (tens of levels, hundreds of fixed activations) the rest can become

@@ -188,7 +188,9 @@ class Recruiter:
             # Warm starts can mislead a solver (proxsuite has reported a feasible frame
             # "primal infeasible" from the previous frame's iterate): retry once cold.
             self.reset()
+            self._minmax.confirm_level1 = True  # the full HiGHS rescue on this cold retry
             retry = self._dispatch(sp)
+            self._minmax.confirm_level1 = False
             out = Outcome(
                 retry.a,
                 retry.mu,

@@ -367,6 +367,9 @@ class HighsBackend:
         self.matrix_passes = 0  # statistics: full matrix re-passes
         self.loose_retries = 0  # statistics: runs continued with a looser primal tolerance
         self.cold_retries = 0  # statistics: runs confirmed from scratch by IPM
+        # False: an LP still infeasible after the loose retry is reported so without the IPM
+        # confirmation (set by callers that confirm infeasibility themselves)
+        self.confirm_infeasible = True
 
     def reset(self) -> None:
         self._h.clearSolver()
@@ -511,7 +514,8 @@ class HighsBackend:
             info = h.getInfo()
             iters += int(info.simplex_iteration_count)
             self.loose_retries += 1
-        if status != "optimal" and not np.any(qp.h):
+        if status != "optimal" and not np.any(qp.h) and (
+                self.confirm_infeasible or status != "infeasible"):
             h.clearSolver()
             h.setOptionValue("solver", "ipm")
             self._run()
