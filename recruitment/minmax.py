@@ -57,8 +57,12 @@ point is tried first with the values the level certificates hold at a bound put 
 failed the certificate), accepted only with the equations to round-off and the certificate to
 1e-8, then as found. Without costly free variables a refused continuation is tried again from
 the vertices of up to ``_RETRIES`` further LP levels (the LP levels before it are then checked
-at the final point as well); measured on the three study cycles: 12 of 17 such frames solved
-so, ~2.5 ms per LP level saved on ~35 levels each.
+at the final point as well); measured on the three study cycles: 12 of 18 such frames solved
+so, ~2.5 ms per LP level saved on ~35 levels each. The LP levels of a frame it then gives up
+on run HiGHS's primal simplex (each starts from the previous level's vertex, still primal
+feasible). Not with costly free variables (reserves): there the free cost of the result is
+compared with that of the LP levels, and both changes moved it by up to 3.5e-4 of 97
+(penalty × N·m), beyond the tests' agreement of the LP levels with themselves.
 
 MinMaxAux (``aux = ε > 0``): ``min β + (ε/2) Σ w_i a_i² + Σ c λ²  s.t.  w_i a_i ≤ β`` -- one QP.
 """
@@ -98,8 +102,10 @@ _CONTINUATION_KKT = 1e-6
 # levels can be off by the ignored drift (~1e-8), so only a certified result is kept.
 _IGNORED_KKT = 1e-8
 # After a refusal the continuation is tried again from the vertices of up to this many further
-# LP levels (each try ~7 ms, against ~2.5 ms per LP level and ~35 levels per frame).
-_RETRIES = 3
+# LP levels (each try ~7 ms, against ~2.5 ms per LP level and ~35 levels per frame). Measured
+# on the three study cycles: 1 retry solved 12 of 18 such frames, 3 retries 12 of 17, and the
+# extra tries cost more than they saved (4.85 s against 4.93 s in total).
+_RETRIES = 1
 _DUAL_CERTIFICATE = 1e-7  # multiplier above which a tight row is certainly tight in every optimum
 # Final point of the continuation (_snap): a value within _SNAP [activation or scaled units]
 # of a bound that a level certificate holds it at with a multiplier above _PIN_MULTIPLIER is
