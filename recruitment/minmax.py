@@ -60,9 +60,13 @@ the vertices of up to ``_RETRIES`` further LP levels (the LP levels before it ar
 at the final point as well); measured on the three study cycles: 12 of 18 such frames solved
 so, ~2.5 ms per LP level saved on ~35 levels each. The LP levels of a frame it then gives up
 on run HiGHS's primal simplex (each starts from the previous level's vertex, still primal
-feasible). Not with costly free variables (reserves): there the free cost of the result is
-compared with that of the LP levels, and both changes moved it by up to 3.5e-4 of 97
-(penalty × N·m), beyond the tests' agreement of the LP levels with themselves.
+feasible). None of the three with costly free variables (reserves), whose results are compared
+with the LP levels' including the free cost: the retry and the primal LP levels moved that cost
+by up to 3.5e-4 of 97 (penalty × N·m, activations ~1e-8 apart), and the snapping changed the
+warm-start history so that an accepted continuation on one reserve frame differed from the LP
+levels by 6.4e-7 -- beyond the tests' agreement of the LP levels with themselves. A first-level
+LP the simplex finds infeasible is reported without HiGHS's interior-point confirmation
+(``MinMaxState.confirm_level1``): the Recruiter's phase-1 LP decides either way.
 
 MinMaxAux (``aux = ε > 0``): ``min β + (ε/2) Σ w_i a_i² + Σ c λ²  s.t.  w_i a_i ≤ β`` -- one QP.
 """

@@ -331,7 +331,10 @@ class HighsBackend:
     1e-11). Each run is therefore capped (iterations ``5 (rows + cols)`` and
     ``run_time_budget``), and a non-optimal LP run is continued once with a 100x looser primal
     tolerance and then, if still not optimal, confirmed from scratch with HiGHS's interior-point
-    method and crossover (counters ``loose_retries``, ``cold_retries``).
+    method and crossover (counters ``loose_retries``, ``cold_retries``); the last step is skipped
+    for an "infeasible" run while ``confirm_infeasible`` is False (a caller that confirms
+    infeasibility itself). Between runs only the costs, column bounds and row bounds that
+    changed are passed (``changeCols*``/``changeRowsBounds`` on those indices).
     """
 
     name = "highs"
