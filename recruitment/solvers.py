@@ -333,8 +333,8 @@ class HighsBackend:
     tolerance and then, if still not optimal, confirmed from scratch with HiGHS's interior-point
     method and crossover (counters ``loose_retries``, ``cold_retries``); the last step is skipped
     for an "infeasible" run while ``confirm_infeasible`` is False (a caller that confirms
-    infeasibility itself). Between runs only the costs, column bounds and row bounds that
-    changed are passed (``changeCols*``/``changeRowsBounds`` on those indices).
+    infeasibility itself). Between runs only the column and row bounds that changed are
+    passed (``changeColsBounds``/``changeRowsBounds`` on those indices; costs as a whole).
     """
 
     name = "highs"
