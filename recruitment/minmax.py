@@ -134,6 +134,8 @@ class MinMaxState:
     #: interior-point confirmation (~12 ms): the Recruiter's phase-1 LP decides, and a frame
     #: it finds feasible is solved again cold with this set (Recruiter.solve)
     confirm_level1: bool = False
+    G: np.ndarray | None = None  # the level rows of the last frame (read-only) and their key
+    G_key: Any = None
     #: statistics: why it handed them back (kernel return code or the check that refused)
     fallback_reasons: dict[str, int] = field(default_factory=dict)
 
@@ -211,15 +213,23 @@ def solve_minmax_strict(
     n_pin = 1 if mc else 0
 
     E = np.hstack([sp.E, np.zeros((k, 1 + mc))])
-    G = np.zeros((n + 2 * mc + n_pin, nz))
-    G[ia, ia] = w
-    G[ia, ib] = -1.0
-    for r, j in enumerate(costly):
-        col = n + m + 1 + r
-        G[n + 2 * r, n + j], G[n + 2 * r, col] = -1.0, 1.0
-        G[n + 2 * r + 1, n + j], G[n + 2 * r + 1, col] = 1.0, 1.0
-    if mc:
-        G[-1, n + m + 1 :] = sp.cost1[costly]
+    # G depends on the weights and free costs only: the same (read-only) array from frame to
+    # frame, which the HiGHS backend then need not compare entry by entry
+    g_key = (n, m, w.tobytes(), costly.tobytes(), sp.cost1[costly].tobytes())
+    if state.G is not None and state.G_key == g_key:
+        G = state.G
+    else:
+        G = np.zeros((n + 2 * mc + n_pin, nz))
+        G[ia, ia] = w
+        G[ia, ib] = -1.0
+        for r, j in enumerate(costly):
+            col = n + m + 1 + r
+            G[n + 2 * r, n + j], G[n + 2 * r, col] = -1.0, 1.0
+            G[n + 2 * r + 1, n + j], G[n + 2 * r + 1, col] = 1.0, 1.0
+        if mc:
+            G[-1, n + m + 1 :] = sp.cost1[costly]
+        G.flags.writeable = False
+        state.G, state.G_key = G, g_key
     gl = np.concatenate([np.full(n, -np.inf), np.zeros(2 * mc), np.full(n_pin, -np.inf)])
     gu = np.concatenate([np.zeros(n), np.full(2 * mc, np.inf), np.full(n_pin, np.inf)])
     g = np.zeros(nz)

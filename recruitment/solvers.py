@@ -363,6 +363,7 @@ class HighsBackend:
         self._E: np.ndarray | None = None
         self._G: np.ndarray | None = None
         self._G_entries: ColumnEntries | None = None
+        self._G_src: np.ndarray | None = None  # the caller's G array of the last pass
         self._vec: dict[str, np.ndarray] = {}
         self._hess: np.ndarray | None = None
         self._matrix_id: int | None = None
@@ -429,6 +430,7 @@ class HighsBackend:
         h = self._h
         if self._dims != shape or self._E is None or self._G is None:
             self._G, self._G_entries = qp.G.copy(), None
+            self._G_src = qp.G
             self._pass_model(qp, rl, ru)
         else:
             diff_E = diff_G = None
@@ -437,8 +439,13 @@ class HighsBackend:
                 diff_E = self._E != qp.E
                 count = int(np.count_nonzero(diff_E))
                 # G (the min/max rows w_i a_i - β ≤ 0) is usually the same from frame to frame
-                diff_G = self._G != qp.G
-                count_G = int(np.count_nonzero(diff_G))
+                # (the very same read-only array: then it cannot have changed)
+                if qp.G is self._G_src and not qp.G.flags.writeable:
+                    diff_G, count_G = None, 0
+                else:
+                    diff_G = self._G != qp.G
+                    count_G = int(np.count_nonzero(diff_G))
+                self._G_src = qp.G
                 if count_G:
                     count += count_G
                     self._G, self._G_entries = qp.G.copy(), None
