@@ -51,16 +51,34 @@ from the previous basis. At a new frame the changed coefficients are changed in 
 matrix re-passed when most of it changed) and the basis of the previous frame's first level is
 restored.
 
+Continuation (default ``method``): level 1 by LP, the rest by :func:`_continuation`. Its final
+point is tried first with the values the level certificates hold at a bound put exactly on it
+(:func:`_snap`; the continuation never snaps, and offsets of 1e-10 times multipliers of 1e3
+failed the certificate), accepted only with the equations to round-off and the certificate to
+1e-8, then as found. Without costly free variables a refused continuation is tried again from
+the vertices of up to ``_RETRIES`` further LP levels (the LP levels before it are then checked
+at the final point as well); measured on the three study cycles: 12 of 18 such frames solved
+so, ~2.5 ms per LP level saved on ~35 levels each. The LP levels of a frame it then gives up
+on run HiGHS's primal simplex (each starts from the previous level's vertex, still primal
+feasible). None of the three with costly free variables (reserves), whose results are compared
+with the LP levels' including the free cost: the retry and the primal LP levels moved that cost
+by up to 3.5e-4 of 97 (penalty × N·m, activations ~1e-8 apart), and the snapping changed the
+warm-start history so that an accepted continuation on one reserve frame differed from the LP
+levels by 6.4e-7 -- beyond the tests' agreement of the LP levels with themselves. A first-level
+LP the simplex finds infeasible is reported without HiGHS's interior-point confirmation
+(``MinMaxState.confirm_level1``): the Recruiter's phase-1 LP decides either way.
+
 MinMaxAux (``aux = ε > 0``): ``min β + (ε/2) Σ w_i a_i² + Σ c λ²  s.t.  w_i a_i ≤ β`` -- one QP.
 """
 
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sps
 
 from .kkt import KKTResiduals, kkt_residuals
 from .polish import polish
@@ -87,7 +105,17 @@ _CONTINUATION_KKT = 1e-6
 # The same for a run that ignored a row in place of a singular pivot (``OK_IGNORED``): its
 # levels can be off by the ignored drift (~1e-8), so only a certified result is kept.
 _IGNORED_KKT = 1e-8
+# After a refusal the continuation is tried again from the vertices of up to this many further
+# LP levels (each try ~7 ms, against ~2.5 ms per LP level and ~35 levels per frame). Measured
+# on the three study cycles: 1 retry solved 12 of 18 such frames, 3 retries 12 of 17, and the
+# extra tries cost more than they saved (4.85 s against 4.93 s in total).
+_RETRIES = 1
 _DUAL_CERTIFICATE = 1e-7  # multiplier above which a tight row is certainly tight in every optimum
+# Final point of the continuation (_snap): a value within _SNAP [activation or scaled units]
+# of a bound that a level certificate holds it at with a multiplier above _PIN_MULTIPLIER is
+# put on that bound (the certificate check then decides, as for any final point).
+_SNAP = 1e-8
+_PIN_MULTIPLIER = 1e-9
 
 
 @dataclass
@@ -100,6 +128,14 @@ class MinMaxState:
     lp_bases: list[tuple[np.ndarray, Any]] = field(default_factory=list)
     reused_bases: int = 0  # statistics: LPs started from the previous frame's basis
     continuation_fallbacks: int = 0  # statistics: frames the continuation handed back to LPs
+    #: statistics: of those, frames a later attempt (from a later LP level) then solved
+    continuation_retries: int = 0
+    #: False: a first-level LP the simplex finds infeasible is reported so without HiGHS's
+    #: interior-point confirmation (~12 ms): the Recruiter's phase-1 LP decides, and a frame
+    #: it finds feasible is solved again cold with this set (Recruiter.solve)
+    confirm_level1: bool = False
+    G: np.ndarray | None = None  # the level rows of the last frame (read-only) and their key
+    G_key: Any = None
     #: statistics: why it handed them back (kernel return code or the check that refused)
     fallback_reasons: dict[str, int] = field(default_factory=dict)
 
@@ -177,15 +213,23 @@ def solve_minmax_strict(
     n_pin = 1 if mc else 0
 
     E = np.hstack([sp.E, np.zeros((k, 1 + mc))])
-    G = np.zeros((n + 2 * mc + n_pin, nz))
-    G[ia, ia] = w
-    G[ia, ib] = -1.0
-    for r, j in enumerate(costly):
-        col = n + m + 1 + r
-        G[n + 2 * r, n + j], G[n + 2 * r, col] = -1.0, 1.0
-        G[n + 2 * r + 1, n + j], G[n + 2 * r + 1, col] = 1.0, 1.0
-    if mc:
-        G[-1, n + m + 1 :] = sp.cost1[costly]
+    # G depends on the weights and free costs only: the same (read-only) array from frame to
+    # frame, which the HiGHS backend then need not compare entry by entry
+    g_key = (n, m, w.tobytes(), costly.tobytes(), sp.cost1[costly].tobytes())
+    if state.G is not None and state.G_key == g_key:
+        G = state.G
+    else:
+        G = np.zeros((n + 2 * mc + n_pin, nz))
+        G[ia, ia] = w
+        G[ia, ib] = -1.0
+        for r, j in enumerate(costly):
+            col = n + m + 1 + r
+            G[n + 2 * r, n + j], G[n + 2 * r, col] = -1.0, 1.0
+            G[n + 2 * r + 1, n + j], G[n + 2 * r + 1, col] = 1.0, 1.0
+        if mc:
+            G[-1, n + m + 1 :] = sp.cost1[costly]
+        G.flags.writeable = False
+        state.G, state.G_key = G, g_key
     gl = np.concatenate([np.full(n, -np.inf), np.zeros(2 * mc), np.full(n_pin, -np.inf)])
     gu = np.concatenate([np.zeros(n), np.full(2 * mc, np.inf), np.full(n_pin, np.inf)])
     g = np.zeros(nz)
@@ -227,6 +271,7 @@ def solve_minmax_strict(
         return res
 
     previous = state.lp_bases if use_basis else []
+    attempts = 0
     bases: list[tuple[np.ndarray, Any]] = []
     while not determined.all():
         R = ~determined
@@ -239,7 +284,28 @@ def solve_minmax_strict(
         elif use_basis and not betas and state.level1_basis is not None:
             backend.set_basis(state.level1_basis)  # type: ignore[attr-defined]
         before = determined.copy()
-        res = run()
+        if use_basis and not betas and not state.confirm_level1:
+            backend.confirm_infeasible = False  # type: ignore[attr-defined]
+        # Later levels start from the previous level's optimal vertex with only bounds changed
+        # (fixed elements, relaxed rows): still primal feasible, so the primal simplex
+        # (measured: 25 instead of 61 iterations, 1.8 instead of 2.5 ms per LP); not while the
+        # continuation may still be tried from the vertex (it was refused more often from
+        # the primal simplex's vertices).
+        # (method "lp", the reference the continuation is tested against, stays as it was)
+        # Not with costly free variables either: on a study reserve frame the free cost of
+        # the result then moved by 2.6e-4 of 97 (penalty × N·m), beyond the tests' agreement
+        # with the reference (the LP levels' cost is that sensitive to their tolerances).
+        primal = use_basis and betas and method == "continuation" and not mc and (
+            attempts > _RETRIES)
+        if primal:
+            backend.set_option("simplex_strategy", 4)  # type: ignore[attr-defined]
+        try:
+            res = run()
+        finally:
+            if primal:
+                backend.set_option("simplex_strategy", 1)  # type: ignore[attr-defined]
+            if use_basis:
+                backend.confirm_infeasible = True  # type: ignore[attr-defined]
         while res.status != "optimal" and betas and band < _MAX_BAND:
             # The values fixed so far satisfy the equations only to the LP tolerance; deep in
             # the iteration (tens of levels, hundreds of fixed activations) the rest can become
@@ -258,14 +324,23 @@ def solve_minmax_strict(
             bases.append((before, basis))
             if not betas:
                 state.level1_basis = basis
-        if not betas and method == "continuation":
+        if method == "continuation" and attempts <= (0 if mc else _RETRIES) and band == 0.0:
+            # The first attempt from level 1's vertex; after a refusal, again from the next
+            # levels' vertices (the LP levels so far are then checked at the final point too).
+            # Not with costly free variables: on a study reserve frame a retry's free cost was
+            # the first level's optimum to 1e-9 but 3.5e-4 of 97 (penalty × N·m) below the
+            # LP levels' (activations 1.3e-8 apart), beyond the tests' agreement with them.
+            attempts += 1
             out = _continuation(sp, qp, backend, res, determined, undetermined, solver_iters,
-                                tol, state)
+                                tol, state, snapshots, betas, lps)
             if out is not None:
                 state.lp_count.append(lps)
                 state.lp_bases = bases
+                if attempts > 1:
+                    state.continuation_retries += 1
                 return out
-            state.continuation_fallbacks += 1
+            if attempts == 1:
+                state.continuation_fallbacks += 1
         z = res.z
         beta = float(z[ib]) + 0.0  # + 0.0: no "-0.0" levels
         snapshots.append((_copy_qp(qp), res, beta))
@@ -358,8 +433,16 @@ def _continuation(
     solver_iters: int,
     tol: float,
     state: MinMaxState,
+    snapshots: list[tuple[StandardQP, Any, float]] | None = None,
+    lp_betas: list[float] | None = None,
+    lps: int = 1,
 ) -> Outcome | None:
-    """All levels after the first LP's vertex by :func:`minmax_continuation`; None if it fails.
+    """All levels after an LP's vertex by :func:`minmax_continuation`; None if it fails.
+
+    Called with the first LP's vertex, or after a refusal with a later LP level's
+    (``snapshots``: the LP levels before it, ``lp_betas`` their β*, ``lps`` LPs so far): the
+    LP levels' KKT conditions are then also checked at the final point (:func:`_level_kkt`)
+    and their β* lead the levels.
 
     The continuation decides the levels and who is fixed where; the activations are then
     set exactly (``β_e / w_i``, lower bounds at the last level) and the continuation's free
@@ -380,7 +463,7 @@ def _continuation(
     ``μ⁺ = max(μ, 0)``, ``μ⁻ = max(−μ, 0)`` of the first LP's point, on which the equation
     holds exactly.
     """
-    from ._homotopy import OK, OK_IGNORED, certificate_residuals, minmax_continuation
+    from ._homotopy import OK, OK_IGNORED, certificate_residuals_alpha, minmax_continuation
 
     p = sp.original
     n, m, k = p.n, p.m, p.k
@@ -439,17 +522,52 @@ def _continuation(
     lvl = fixed_at[by_level]
     a[by_level] = np.where(cert_c[lvl] != 0.0, levels[lvl] / w[by_level], lo0[:n][by_level])
     a = np.clip(a, p.lower, p.upper)
-    y = x[n:].copy()
     iters = solver_iters + int(pivots)
-    if y.size:
-        y = _refine(M[:, n:], b - M[:, :n] @ a, y, lo0[n:], up0[n:])
-    xe = np.concatenate([a, y])
-    certificate_residuals(M, b, xe, lo0, up0, w, levels, fixed_at, cert_rho, cert_c, n_cert, kkt)
+    # the certificates' tableau rows, once for every candidate point below
+    alpha = cert_rho[:n_cert] @ M if n_cert else np.zeros((0, M.shape[1]))
+    pin_lo, pin_up = _pinned(alpha, n, fixed_at, cert_c, n_cert) if not mc else (None, None)
+
+    def candidates(a: np.ndarray, y: np.ndarray) -> Any:
+        """Final points ``(x, kkt, snapped)`` from ``(a, y)``, lazily, free variables refined
+        (:func:`_refine`): snapped to the bounds the certificates hold (:func:`_snap`), only
+        the activations snapped (the free variables then keep more freedom to meet the
+        equations), as they are. Not snapped with costly free variables (their split
+        continuation's results are compared with the LP levels' free cost, which that
+        moves)."""
+        for snap in ("all", "elements", "none") if not mc else ("none",):
+            aa, yy, frozen = _snap(a, y, lo0, up0, pin_lo, pin_up, snap == "all") \
+                if snap != "none" else (a, y, np.zeros(y.size, dtype=bool))
+            if yy.size:
+                yy = _refine(M[:, n:], b - M[:, :n] @ aa, yy, lo0[n:], up0[n:], frozen)
+            xe = np.concatenate([aa, yy])
+            kk = np.zeros(4)
+            certificate_residuals_alpha(alpha, M, b, xe, lo0, up0, w, levels, fixed_at,
+                                        cert_c, n_cert, kk)
+            yield xe, kk, snap != "none"
+
+    def exact(kk: np.ndarray) -> bool:  # equations and bounds to round-off, certified
+        return kk[1] <= 1e-10 and kk[2] <= 1e-10 and kk[3] <= kkt_max
+
+    def accepted(kk: np.ndarray) -> bool:
+        return kk[1] <= 1e-7 and kk[2] <= 1e-7 and kk[3] <= kkt_max
+
+    def first(cands: Any, rule: Any) -> list[Any]:
+        # a snapped point only if it meets the equations and bounds to round-off and its
+        # certificate holds to _IGNORED_KKT (the Recruiter's "optimal"); the point as it is
+        # by the rule of the path (that without the snapping)
+        for xe, kk, snapped in cands:
+            if (exact(kk) and kk[3] <= _IGNORED_KKT) if snapped else rule(kk):
+                return [(xe, kk)]
+        return []
+
     # The continuation's own free variables, corrected to the exact activations, are
     # usually enough; otherwise (equations off by more than round-off) a final LP, as on the
     # LP path, picks them for the exact activations.
-    need_lp = m and (kkt[1] > 1e-10 or kkt[2] > 1e-10 or kkt[3] > kkt_max)
-    if need_lp:
+    good = first(candidates(a, x[n:].copy()), exact if m else accepted)
+    need_lp = bool(m) and not good
+    if good:
+        xe, kkt[:] = good[0]
+    elif need_lp:
         saved = (qp.g.copy(), qp.l.copy(), qp.u.copy(), qp.gu.copy())
         qp.g[ib] = 0.0
         qp.l[ib], qp.u[ib] = 0.0, 0.0
@@ -474,20 +592,27 @@ def _continuation(
             mu_c = y[costly]
             y = np.concatenate([y, np.maximum(-mu_c, 0.0)])
             y[costly] = np.maximum(mu_c, 0.0)
-        y = _refine(M[:, n:], b - M[:, :n] @ a, y, lo0[n:], up0[n:])
-        xe = np.concatenate([a, y])
-        certificate_residuals(M, b, xe, lo0, up0, w, levels, fixed_at, cert_rho, cert_c,
-                              n_cert, kkt)
-    if kkt[1] > 1e-7 or kkt[2] > 1e-7 or kkt[3] > kkt_max:
+        good = first(candidates(a, y), accepted)
+        if good:
+            xe, kkt[:] = good[0]
+    if not good:
         if need_lp:
             qp.g[:], qp.l[:], qp.u[:], qp.gu[:] = saved
         return refuse("certificate" + (" after final LP" if need_lp else "")
                       + (" (row ignored)" if status == OK_IGNORED else ""))
+    a, y = xe[:n], xe[n:]
     mu = y[:m].copy()
     if mc:
         mu[costly] -= y[m:]
+    if snapshots:
+        lp_kkt = np.array(_level_kkt(snapshots, a, mu, costly))
+        if lp_kkt[1] > 1e-7 or lp_kkt[2] > 1e-7 or lp_kkt[3] > kkt_max:
+            if need_lp:
+                qp.g[:], qp.l[:], qp.u[:], qp.gu[:] = saved
+            return refuse("certificate of the LP levels")
+        kkt = np.maximum(kkt, lp_kkt)
     distinct: list[float] = []
-    for beta in levels[:n_cert]:  # zero-step certificates at the same β are one level
+    for beta in [*(lp_betas or []), *levels[:n_cert]]:  # zero-step certificates: one level
         beta = float(beta) + 0.0
         if not distinct or abs(beta - distinct[-1]) > 1e-7:
             distinct.append(beta)
@@ -501,7 +626,7 @@ def _continuation(
         a,
         mu,
         "optimal",
-        1 + int(n_cert),
+        lps + int(n_cert),
         iters,
         KKTResiduals(*(float(v) for v in kkt)),
         tuple(distinct),
@@ -511,12 +636,16 @@ def _continuation(
 
 
 def _refine(
-    B: np.ndarray, r0: np.ndarray, y: np.ndarray, lo: np.ndarray, up: np.ndarray
+    B: np.ndarray, r0: np.ndarray, y: np.ndarray, lo: np.ndarray, up: np.ndarray,
+    frozen: np.ndarray | None = None,
 ) -> np.ndarray:
     """One least-squares correction of ``y`` in ``B y = r0`` on the entries strictly inside
-    ``[lo, up]``; kept only if it stays within the bounds and reduces the residual (∞-norm)."""
+    ``[lo, up]`` (and not ``frozen``); kept only if it stays within the bounds and reduces the
+    residual (∞-norm)."""
     r = r0 - B @ y
     inside = (y > lo + 1e-12) & (y < up - 1e-12)
+    if frozen is not None:
+        inside &= ~frozen
     if not inside.any() or not np.any(r):
         return y
     delta, *_ = np.linalg.lstsq(B[:, inside], r, rcond=None)
@@ -525,6 +654,58 @@ def _refine(
     ok = np.all(new >= lo) and np.all(new <= up)
     r_new = r0 - B @ new
     return new if ok and np.max(np.abs(r_new)) < np.max(np.abs(r)) else y
+
+
+def _pinned(
+    alpha: np.ndarray, n: int, fixed_at: np.ndarray, cert_c: np.ndarray, n_cert: int,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Columns some level certificate holds at their lower / upper bound (multiplier beyond
+    ``_PIN_MULTIPLIER``), by the multipliers :func:`certificate_residuals` checks
+    (``alpha``: the certificates' tableau rows ``ρ_e M``, (n_cert, nx)).
+
+    By complementary slackness such a column sits at that bound in every optimum of the
+    level, hence in the lexicographic optimum. Elements already fixed at or before a level
+    are free there; an element's positive multiplier is its moving bound ``β / w``, not a
+    constant bound, and does not pin it.
+    """
+    nx = alpha.shape[1]
+    if n_cert == 0:
+        return np.zeros(nx, dtype=bool), np.zeros(nx, dtype=bool)
+    c = cert_c[:n_cert]
+    nu = -c[:, None] * alpha
+    lvl = np.arange(n_cert)[:, None]
+    nu[:, :n][(fixed_at[None, :] >= 0) & (fixed_at[None, :] <= lvl)] = 0.0
+    pin_lo = np.any(nu < -_PIN_MULTIPLIER, axis=0)
+    pin_up = np.any(nu > _PIN_MULTIPLIER, axis=0)
+    pin_up[:n] = False
+    return pin_lo, pin_up
+
+
+def _snap(
+    a: np.ndarray, y: np.ndarray, lo: np.ndarray, up: np.ndarray, pin_lo: np.ndarray,
+    pin_up: np.ndarray, free: bool = True,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(a, y)`` with the pinned entries within ``_SNAP`` of their bound put on it.
+
+    Why: the continuation moves values along their rates and never snaps them, so an
+    element fixed at a round-off level (β ~1e-10 above the floor) or a contact force left
+    1e-11 above zero keeps that offset; times multipliers of 1e2-1e4 this alone exceeded the
+    certificate's complementarity tolerance on a third of the frames handed back to LP
+    levels. ``free``: snap the free variables too, not only the activations. Returns the
+    snapped ``a``, ``y`` and the mask of snapped free variables (kept out of the
+    least-squares correction)."""
+    n = a.size
+    a, y = a.copy(), y.copy()
+    el = pin_lo[:n] & (a > lo[:n]) & (a - lo[:n] <= _SNAP)
+    a[el] = lo[:n][el]
+    if not free:
+        return a, y, np.zeros(y.size, dtype=bool)
+    ly, uy = lo[n:], up[n:]
+    at_lo = pin_lo[n:] & (np.abs(y - ly) <= _SNAP)
+    at_up = pin_up[n:] & (np.abs(y - uy) <= _SNAP) & ~at_lo
+    y[at_lo] = ly[at_lo]
+    y[at_up] = uy[at_up]
+    return a, y, at_lo | at_up
 
 
 def _refine_free(sp: ScaledProblem, a: np.ndarray, mu: np.ndarray) -> np.ndarray:
@@ -550,9 +731,15 @@ def _level_kkt(
     mu: np.ndarray,
     costly: np.ndarray,
 ) -> KKTResiduals:
+    """Elementwise maximum of the LP levels' KKT residuals at the final point.
+
+    The levels share one ``G`` (two or three nonzeros per row); it is used as a sparse
+    matrix here (measured ~0.15 ms per level with the dense one, ~35 levels per frame).
+    """
     worst = np.zeros(4)
+    G = sps.csr_matrix(snapshots[0][0].G) if snapshots else None
     for qp, res, beta in snapshots:
         z = np.concatenate([a, mu, [beta], np.abs(mu[costly])])
-        r = kkt_residuals(qp, z, res.y, res.y_in, res.nu)
+        r = kkt_residuals(replace(qp, G=G), z, res.y, res.y_in, res.nu)
         worst = np.maximum(worst, np.array(r))
     return KKTResiduals(*(float(v) for v in worst))

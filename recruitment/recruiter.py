@@ -136,6 +136,7 @@ class Recruiter:
         self._minmax = MinMaxState(lp_count=self._minmax.lp_count,
                                    reused_bases=self._minmax.reused_bases,
                                    continuation_fallbacks=self._minmax.continuation_fallbacks,
+                                   continuation_retries=self._minmax.continuation_retries,
                                    fallback_reasons=self._minmax.fallback_reasons)
         if self._backend is not None:
             self._backend.reset()
@@ -193,7 +194,9 @@ class Recruiter:
             # Warm starts can mislead a solver (proxsuite has reported a feasible frame
             # "primal infeasible" from the previous frame's iterate): retry once cold.
             self.reset()
+            self._minmax.confirm_level1 = True  # the full HiGHS rescue on this cold retry
             retry = self._dispatch(sp)
+            self._minmax.confirm_level1 = False
             out = Outcome(
                 retry.a,
                 retry.mu,
