@@ -386,16 +386,8 @@ def interior_point(h, g, c, pw, ptr, rows, vals, e, l, u, tol, polish_mu, max_it
     tried = False
     grad = np.zeros(nz)
     hess = np.zeros(nz)
-    nZ = 0
-    for i in range(nz):
-        if zmask[i]:
-            nZ += 1
-    zidx = np.empty(nZ, dtype=np.int64)
-    cnt = 0
-    for i in range(nz):
-        if zmask[i]:
-            zidx[cnt] = i
-            cnt += 1
+    zidx = np.flatnonzero(zmask)
+    nZ = zidx.size
     nb = 0
     for i in range(nz):
         nb += int(hl[i]) + int(hu[i])
@@ -650,16 +642,8 @@ def _kkt_on(h, g, ptr, rows, vals, e, l, u, z, y, at_l, at_u, out_z, out_y, out_
     bound = at_l | at_u
     F = ~bound & (h > 0.0)
     Zm = ~bound & (h <= 0.0)
-    nZ = 0
-    for i in range(nz):
-        if Zm[i]:
-            nZ += 1
-    zidx = np.empty(nZ, dtype=np.int64)
-    c = 0
-    for i in range(nz):
-        if Zm[i]:
-            zidx[c] = i
-            c += 1
+    zidx = np.flatnonzero(Zm)
+    nZ = zidx.size
     zb = np.zeros(nz)
     for i in range(nz):
         if at_l[i]:

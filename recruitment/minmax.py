@@ -86,7 +86,7 @@ from .problem import ScaledProblem
 from .solvers import Backend, HighsBackend
 from .standard import Outcome, StandardQP
 
-__all__ = ["MinMaxState", "solve_minmax_aux", "solve_minmax_strict"]
+__all__ = ["MinMaxState", "minmax_aux_qp", "solve_minmax_aux", "solve_minmax_strict"]
 
 _ids = itertools.count(1)
 _BAND = 0.0  # fixed activations are exact unless a level fails (then 1e-9, 1e-7)
@@ -147,16 +147,15 @@ def _fail(n: int, m: int, z: np.ndarray, status: str, it: int, sit: int, msg: st
     )
 
 
-def solve_minmax_aux(sp: ScaledProblem, backend: Backend, aux: float) -> Outcome:
-    """AnyBody MinMaxAux: one QP in ``z = [a, μ, β]``."""
+def minmax_aux_qp(sp: ScaledProblem, aux: float) -> StandardQP:
+    """AnyBody MinMaxAux as one QP in ``z = [a, μ, β]`` with the n rows ``w_i a_i − β ≤ 0``."""
     p = sp.original
     n, m = p.n, p.m
     w = p.weights
-    nz = n + m + 1
-    G = np.zeros((n, nz))
+    G = np.zeros((n, n + m + 1))
     G[np.arange(n), np.arange(n)] = w
     G[:, n + m] = -1.0
-    qp = StandardQP(
+    return StandardQP(
         h=np.concatenate([aux * w, 2.0 * sp.cost2, [0.0]]),
         g=np.concatenate([np.zeros(n + m), [1.0]]),
         E=np.hstack([sp.E, np.zeros((p.k, 1))]),
@@ -167,6 +166,12 @@ def solve_minmax_aux(sp: ScaledProblem, backend: Backend, aux: float) -> Outcome
         l=np.concatenate([p.lower, sp.free_lower, [-np.inf]]),
         u=np.concatenate([p.upper, sp.free_upper, [np.inf]]),
     )
+
+
+def solve_minmax_aux(sp: ScaledProblem, backend: Backend, aux: float) -> Outcome:
+    """AnyBody MinMaxAux: one QP in ``z = [a, μ, β]`` (:func:`minmax_aux_qp`)."""
+    n, m = sp.original.n, sp.original.m
+    qp = minmax_aux_qp(sp, aux)
     res = polish(qp, backend.solve(qp))
     if res.status != "optimal":
         return _fail(n, m, res.z, res.status, 1, res.iterations, "MinMaxAux QP not solved")

@@ -24,6 +24,7 @@ from __future__ import annotations
 import numpy as np
 
 from .kkt import kkt_residuals
+from .minmax import minmax_aux_qp
 from .problem import ScaledProblem
 from .solvers import Backend
 from .standard import Outcome, StandardQP
@@ -32,27 +33,6 @@ __all__ = ["solve_minmax_aux_tied"]
 
 _MAX_SETS = 60
 _TOL = 1e-10  # row violation / multiplier sign accepted (weighted-activation units, scaled)
-
-
-def _one_qp(sp: ScaledProblem, aux: float) -> StandardQP:
-    """The one-QP MinMaxAux in ``z = [a, μ, β]`` (the certificate's standard form)."""
-    p = sp.original
-    n, m = p.n, p.m
-    w = p.weights
-    G = np.zeros((n, n + m + 1))
-    G[np.arange(n), np.arange(n)] = w
-    G[:, n + m] = -1.0
-    return StandardQP(
-        h=np.concatenate([aux * w, 2.0 * sp.cost2, [0.0]]),
-        g=np.concatenate([np.zeros(n + m), [1.0]]),
-        E=np.hstack([sp.E, np.zeros((p.k, 1))]),
-        e=sp.b,
-        G=G,
-        gl=np.full(n, -np.inf),
-        gu=np.zeros(n),
-        l=np.concatenate([p.lower, sp.free_lower, [-np.inf]]),
-        u=np.concatenate([p.upper, sp.free_upper, [np.inf]]),
-    )
 
 
 def solve_minmax_aux_tied(sp: ScaledProblem, backend: Backend, aux: float,
@@ -125,7 +105,7 @@ def solve_minmax_aux_tied(sp: ScaledProblem, backend: Backend, aux: float,
     else:
         return None
     # certificate in the one-QP formulation
-    full = _one_qp(sp, aux)
+    full = minmax_aux_qp(sp, aux)
     y_in = np.zeros(n)
     y_in[T] = np.maximum(pi, 0.0)
     z = np.concatenate([a, mu, [beta]])
