@@ -126,8 +126,8 @@ def _factor(K, k, nZ, L, X, M, pivM):
     it has a Cholesky factor L; then ``X = S_γ⁻¹B`` and the small ``M = BᵀX`` (LU). About
     four times cheaper than a pivoted LU of the whole matrix. ``γ`` scales BBᵀ to S; ``δ`` =
     1e-30·max diag only guards all-zero rows (0 = 0 equations; larger values hid the
-    rows whose columns all sit at bounds and stalled the primal residual). False if S_γ is not
-    numerically positive definite.
+    rows whose columns all sit at bounds and stalled the primal residual). Returns
+    ``(ok, γ)``; ok is False if S_γ is not numerically positive definite.
     """
     dmax = 0.0
     for r in range(k):
@@ -151,7 +151,7 @@ def _factor(K, k, nZ, L, X, M, pivM):
         for q in range(j):
             v -= L[j, q] * L[j, q]
         if not v > 0.0 or not np.isfinite(v):
-            return False
+            return False, gamma
         d = np.sqrt(v)
         L[j, j] = d
         for r in range(j + 1, k):
@@ -167,7 +167,7 @@ def _factor(K, k, nZ, L, X, M, pivM):
             for r in range(k):
                 v += K[r, k + a] * X[r, b]
             M[a, b] = v
-    return _lu(M, pivM) if nZ else True
+    return (_lu(M, pivM) if nZ else True), gamma
 
 
 @njit(cache=True, error_model="numpy")
@@ -188,16 +188,9 @@ def _chol_solve(L, b):
 
 
 @njit(cache=True, error_model="numpy")
-def _solve_factored(K, k, nZ, L, X, M, pivM, rhs):
-    """Solve with :func:`_factor`'s factors: ``x = S_γ⁻¹(f + γBg) − Xw``, ``Mw = Bᵀt − g``."""
-    dmax = 0.0
-    for r in range(k):
-        dmax = max(dmax, K[r, r])
-    bmax = 0.0
-    for r in range(k):
-        for q in range(nZ):
-            bmax = max(bmax, abs(K[r, k + q]))
-    gamma = max(dmax, 1.0) / max(bmax * bmax, 1e-300) if nZ else 0.0
+def _solve_factored(K, k, nZ, L, X, M, pivM, gamma, rhs):
+    """Solve with :func:`_factor`'s factors and γ: ``x = S_γ⁻¹(f + γBg) − Xw``,
+    ``Mw = Bᵀt − g``."""
     f = rhs[:k].copy()
     for r in range(k):
         for j in range(nZ):
@@ -538,7 +531,8 @@ def interior_point(h, g, c, pw, ptr, rows, vals, e, l, u, tol, polish_mu, max_it
                 K[k + jj, rows[p]] = vals[p]
             for q in range(nZ):
                 K[k + jj, k + q] = 0.0
-        if not _factor(K, k, nZ, Lf, Xf, Mf, pivM):
+        factored, gamma = _factor(K, k, nZ, Lf, Xf, Mf, pivM)
+        if not factored:
             return SINGULAR, it, False
         for corrector in range(2):
             if corrector == 0:
@@ -579,7 +573,7 @@ def interior_point(h, g, c, pw, ptr, rows, vals, e, l, u, tol, polish_mu, max_it
                 rhs[r] = rp[r] - ez[r]
             for jj in range(nZ):
                 rhs[k + jj] = -rz[zidx[jj]]
-            sol = _solve_factored(K, k, nZ, Lf, Xf, Mf, pivM, rhs)
+            sol = _solve_factored(K, k, nZ, Lf, Xf, Mf, pivM, gamma, rhs)
             if not np.all(np.isfinite(sol)):
                 return SINGULAR, it, False
             dy[:] = sol[:k]
@@ -604,7 +598,7 @@ def interior_point(h, g, c, pw, ptr, rows, vals, e, l, u, tol, polish_mu, max_it
                     worst = max(worst, abs(res_k[k + jj]))
                 if worst <= 1e-13 * scale_e:
                     break
-                corr = _solve_factored(K, k, nZ, Lf, Xf, Mf, pivM, res_k)
+                corr = _solve_factored(K, k, nZ, Lf, Xf, Mf, pivM, gamma, res_k)
                 for r in range(k + nZ):
                     sol[r] += corr[r]
                 dy[:] = sol[:k]
